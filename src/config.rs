@@ -4,7 +4,7 @@
 //! Each actor crate owns its section's type and validation; this file only composes them.
 //! Unknown keys anywhere are errors, every number has the DESIGN.md default.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glide_autopilot::AutopilotConfig;
 use glide_drive_by_wire::DriveByWireConfig;
@@ -14,8 +14,9 @@ use glide_ordering::OrderingConfig;
 use glide_planner::PlannerConfig;
 use glide_recovery::RecoveryConfig;
 use glide_runtime::config::{self, ConfigError, FleetConfig, Role, UgvParams, Validate, Validator};
+use glide_runtime::isolation::IsolationConfig;
 use glide_runtime::shm::ShmConfig;
-use glide_runtime::supervisor::SupervisorConfig;
+use glide_runtime::supervisor::{Isolation, SupervisorConfig};
 use glide_scout_tasking::ScoutTaskingConfig;
 use glide_tracking::TrackingConfig;
 use serde::{Deserialize, Serialize};
@@ -77,12 +78,22 @@ pub(crate) struct VehicleConfig {
     /// `--simulate` only: the live simulated world (ignored on real hardware).
     #[serde(default)]
     pub(crate) live: crate::live::LiveConfig,
+    /// The channel to process-isolated actors (`isolation = "process"`).
+    #[serde(default)]
+    pub(crate) isolation: IsolationConfig,
+    /// The file this config was loaded from (absolute), for isolated children to load.
+    #[serde(skip)]
+    pub(crate) source: Option<PathBuf>,
 }
+
+/// The actors whose core can run in a child process (`isolation = "process"`).
+pub(crate) const ISOLATABLE: &[&str] = &[glide_planner::isolated::CHILD_NAME];
 
 impl VehicleConfig {
     /// Load and validate `path`.
     pub(crate) fn load(path: &Path) -> Result<Self, ConfigError> {
-        let cfg: Self = config::load_toml(path)?;
+        let mut cfg: Self = config::load_toml(path)?;
+        cfg.source = Some(std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()));
         Ok(cfg)
     }
 
@@ -115,6 +126,11 @@ impl Validate for VehicleConfig {
                 children.contains(&name.as_str()),
                 format!("`{name}` is not an actor of this role (expected one of: {})", children.join(", ")),
             );
+            v.check(
+                &format!("supervisor.children.{name}.isolation"),
+                self.supervisor.isolation_of(name) == Isolation::InProcess || ISOLATABLE.contains(&name.as_str()),
+                format!("`{name}` cannot run in its own process (only: {})", ISOLATABLE.join(", ")),
+            );
         }
         v.section("heartbeat", &self.heartbeat);
         v.section("mapping", &self.mapping);
@@ -127,6 +143,7 @@ impl Validate for VehicleConfig {
         v.section("autopilot", &self.autopilot);
         v.section("shm", &self.shm);
         v.section("live", &self.live);
+        v.section("isolation", &self.isolation);
     }
 }
 
@@ -152,6 +169,15 @@ mod tests {
         let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[supervisor.children.tank]\nmax_restarts = 2\n")
             .unwrap_err();
         assert_eq!(e.key_path, "supervisor.children.tank");
+        let e =
+            VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[supervisor.children.mapping]\nisolation = \"process\"\n")
+                .unwrap_err();
+        assert_eq!(e.key_path, "supervisor.children.mapping.isolation");
+        let cfg =
+            VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[supervisor.children.planner]\nisolation = \"process\"\n")
+                .unwrap();
+        assert_eq!(cfg.supervisor.isolation_of("planner"), Isolation::Process);
+        assert_eq!(cfg.supervisor.isolation_of("mapping"), Isolation::InProcess);
         let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[heartbeat]\nrate_hz = 0.0\n").unwrap_err();
         assert_eq!(e.key_path, "heartbeat.rate_hz");
         assert_eq!(e.line, Some(4));
@@ -174,6 +200,7 @@ mod tests {
         assert_eq!(cfg.drive_by_wire, DriveByWireConfig::default());
         assert_eq!(cfg.shm, ShmConfig::default());
         assert_eq!(cfg.live, crate::live::LiveConfig::default());
+        assert_eq!(cfg.isolation, IsolationConfig::default());
     }
 
     #[test]

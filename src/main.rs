@@ -12,6 +12,7 @@ mod config;
 mod dbw;
 mod grid_out;
 mod inbox;
+mod isolation;
 mod live;
 mod peer;
 mod tree;
@@ -19,6 +20,7 @@ mod uav;
 mod ugv;
 
 use std::process::ExitCode;
+use std::sync::OnceLock;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use glide_runtime::telemetry::{self, LogFormat};
@@ -59,6 +61,17 @@ enum Command {
     Sim(cli::sim::Args),
     /// Reproduce the paper's Table I on generated worlds, over all cores.
     Ablation(cli::ablation::Args),
+    /// Host one process-isolated actor for its supervisor (started by `glide run`).
+    #[command(name = "__isolated-child", hide = true)]
+    IsolatedChild(cli::isolated_child::Args),
+}
+
+/// This process's log settings as arguments, for the child processes it starts.
+static LOG_ARGS: OnceLock<[String; 4]> = OnceLock::new();
+
+/// The log arguments children get (`--log-level L --log-format F`).
+pub(crate) fn log_args() -> Vec<String> {
+    LOG_ARGS.get().map(|a| a.to_vec()).unwrap_or_default()
 }
 
 fn main() -> ExitCode {
@@ -73,6 +86,11 @@ fn main() -> ExitCode {
     let simulating = matches!(cli.command, Command::Sim(_) | Command::Ablation(_));
     let level = if simulating && cli.log_level == "info" { "warn" } else { cli.log_level.as_str() };
     telemetry::init(level, format);
+    let format_arg = match cli.log_format {
+        LogFormatArg::Human => "human",
+        LogFormatArg::Json => "json",
+    };
+    let _ = LOG_ARGS.set(["--log-level".into(), cli.log_level.clone(), "--log-format".into(), format_arg.into()]);
     match cli.command {
         Command::CheckConfig(args) => cli::check_config::main(args),
         Command::Run(args) => cli::run::main(args),
@@ -81,5 +99,6 @@ fn main() -> ExitCode {
         Command::Reset(args) => cli::reset::main(args),
         Command::Sim(args) => cli::sim::main(args),
         Command::Ablation(args) => cli::ablation::main(args),
+        Command::IsolatedChild(args) => cli::isolated_child::main(args),
     }
 }

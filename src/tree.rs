@@ -49,6 +49,9 @@ pub(crate) enum BuildError {
     /// A sink names a peer that is not in the tree.
     #[error("wiring: {0}")]
     Wiring(#[from] LookupError),
+    /// A process-isolated child cannot be started as configured.
+    #[error("isolation: {0}")]
+    Isolation(#[from] crate::isolation::IsolationError),
     /// The autopilot's MAVLink signing key.
     #[error("autopilot: {0}")]
     SigningKey(#[from] glide_autopilot::signing::KeyFileError),
@@ -81,7 +84,7 @@ pub(crate) fn build(
     match role {
         // Later issues: pose (GNSS/INS) and the LiDAR driver on real hardware.
         Role::Ugv => {
-            let parts = crate::ugv::children(cfg, link.clone(), hardware, boot_epoch, board.clone());
+            let parts = crate::ugv::children(cfg, link.clone(), hardware, boot_epoch, board.clone())?;
             children.extend(parts.children);
             hooks.push(Arc::new(parts.brake_hold));
             ugv = Some((parts.peers, parts.progress));

@@ -167,7 +167,7 @@ pub(crate) fn children(
     hardware: Hardware,
     boot_epoch: u64,
     board: glide_heartbeat::StateBoard,
-) -> UgvParts {
+) -> Result<UgvParts, crate::isolation::IsolationError> {
     let peers = UgvPeers::new(&cfg.ugv);
     let progress = MissionProgress::default();
     let memory = FirmwareMemory::default();
@@ -201,7 +201,8 @@ pub(crate) fn children(
         }
         p.tracking.send(TrackingMsg::Plan(rear));
     });
-    children.push(glide_planner::actor::child(cfg.planner.clone(), cfg.ugv.clone(), plans));
+    let isolated = crate::isolation::process_args(cfg, glide_planner::isolated::CHILD_NAME)?;
+    children.push(glide_planner::actor::child(cfg.planner.clone(), cfg.ugv.clone(), plans, isolated));
     let p = peers.clone();
     let orders = Arc::new(move |o: OrderUpdate| {
         p.planner.send(PlannerMsg::Target(o.first_victim()));
@@ -257,5 +258,5 @@ pub(crate) fn children(
     let inbox = crate::inbox::InboxPeers { mapping: peers.mapping.clone(), ordering: peers.ordering.clone() };
     children.push(crate::inbox::child(link, inbox));
     let brake_hold = UgvBrakeHold::new(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory, sim);
-    UgvParts { children, peers, brake_hold, progress }
+    Ok(UgvParts { children, peers, brake_hold, progress })
 }

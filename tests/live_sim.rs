@@ -3,7 +3,8 @@
 //! simulated PACMOD, mapping from the simulated LiDAR, planner, ordering, tracking, ...)
 //! must drive around the wall to the victim in real time, report it in `glide status`,
 //! never touch the wall, and stop cleanly on SIGTERM: once with a LiDAR that sees the wall
-//! in time, and (opt-in, see below) with the paper's 10 m window, where only the recovery gets it out.
+//! in time, once more with the planner in its own process SIGKILLed mid-mission, and
+//! (opt-in, see below) with the paper's 10 m window, where only the recovery gets it out.
 
 use std::process::Command;
 use std::sync::Mutex;
@@ -44,8 +45,19 @@ fn victim_reached(s: &serde_json::Value) -> bool {
     s["alarms"].as_array().is_some_and(|a| a.iter().any(|a| a["key"] == "mission/victim-reached"))
 }
 
-/// Run the mission with a LiDAR window of `lidar_window_m`; return its log.
-fn mission(lidar_window_m: f64) -> String {
+fn actor<'a>(s: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    let actors = s["actors"].as_array().unwrap();
+    actors.iter().find(|a| a["path"] == format!("ugv/{name}")).unwrap_or_else(|| panic!("{name} listed"))
+}
+
+fn read(log: &std::path::Path) -> String {
+    std::fs::read_to_string(log).unwrap_or_default()
+}
+
+/// Run the mission with a LiDAR window of `lidar_window_m`; return its log. With
+/// `isolate_planner`, the planner runs in its own process, which is SIGKILLed once it has
+/// planned: the supervisor must restart it, and the new process must plan the rest.
+fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     let _one_at_a_time = ONE_MISSION_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let world = dir.path().join("world.toml");
@@ -54,8 +66,10 @@ fn mission(lidar_window_m: f64) -> String {
     std::fs::write(
         &config,
         format!(
-            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[live]\nworld = \"{}\"\nlidar_window_m = {lidar_window_m:?}\n",
+            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[supervisor.children.planner]\nisolation = \"{}\"\n\n[shm]\nprefix = \"glide/live-test-{}/ugv\"\n\n[live]\nworld = \"{}\"\nlidar_window_m = {lidar_window_m:?}\n",
             dir.path().join("run").display(),
+            if isolate_planner { "process" } else { "in_process" },
+            std::process::id(),
             world.display()
         ),
     )
@@ -65,6 +79,39 @@ fn mission(lidar_window_m: f64) -> String {
     let pid = guard.0.as_ref().unwrap().id().to_string();
 
     let end = Instant::now() + DEADLINE;
+    let alive = |guard: &mut common::Guard| {
+        assert!(guard.0.as_mut().unwrap().try_wait().unwrap().is_none(), "glide run exited early:\n{}", read(&log));
+        assert!(Instant::now() < end, "mission not done within {DEADLINE:?}:\n{}", read(&log));
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let mut killed = None;
+    if isolate_planner {
+        // The first process has planned: SIGKILL it.
+        let first = loop {
+            if read(&log).matches("new plan").count() >= 1 {
+                if let Some(pid) = status(&config).and_then(|s| actor(&s, "planner")["os_pid"].as_u64()) {
+                    break pid;
+                }
+            }
+            alive(&mut guard);
+        };
+        assert!(Command::new("kill").args(["-KILL", &first.to_string()]).status().unwrap().success());
+        // Restarted in a new process, which plans again.
+        loop {
+            if let Some(s) = status(&config) {
+                let p = actor(&s, "planner");
+                let replaced = p["os_pid"].as_u64().is_some_and(|pid| pid != first);
+                if p["restarts"] == 1 && replaced && read(&log).matches("new plan").count() >= 2 {
+                    assert_eq!(p["kind"], "process");
+                    let cause = p["last_failure"]["cause"].as_str().unwrap_or_default().to_string();
+                    assert!(cause.contains("killed by SIGKILL"), "planner failure cause: {cause}");
+                    break;
+                }
+            }
+            alive(&mut guard);
+        }
+        killed = Some(first);
+    }
     let s = loop {
         if let Some(s) = status(&config) {
             if victim_reached(&s) {
@@ -95,7 +142,8 @@ fn mission(lidar_window_m: f64) -> String {
     ] {
         let a = actors.iter().find(|a| a["path"] == format!("ugv/{name}")).unwrap_or_else(|| panic!("{name} listed"));
         assert_eq!(a["state"], "running", "{name}");
-        assert_eq!(a["restarts"], 0, "{name} restarted: {}", a["last_failure"]);
+        let restarts = if name == "planner" && killed.is_some() { 1 } else { 0 };
+        assert_eq!(a["restarts"], restarts, "{name} restarted: {}", a["last_failure"]);
     }
 
     assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
@@ -119,8 +167,14 @@ fn mission(lidar_window_m: f64) -> String {
 fn the_supervised_ugv_drives_around_a_wall_to_the_victim() {
     // A 30 m LiDAR window (a real one sees farther than the paper's 10 m): the wall is seen
     // while the vehicle can still turn (4.2 m turning radius, no reversing).
-    let log = mission(30.0);
+    let log = mission(30.0, false);
     assert!(!log.contains("recovery done"), "no recovery should be needed:\n{log}");
+}
+
+#[test]
+fn a_process_isolated_planner_is_sigkilled_restarted_and_plans_the_rest() {
+    let log = mission(30.0, true);
+    assert!(log.contains("isolated child ready"), "the child process logs to the supervisor's log:\n{log}");
 }
 
 /// Not in the default run: with the paper's myopic 10 m window the real-time mission is the
@@ -133,6 +187,6 @@ fn the_supervised_ugv_drives_around_a_wall_to_the_victim() {
 fn with_the_papers_10_m_lidar_the_no_path_recovery_gets_it_out() {
     // The wall shows up 5 m ahead, too late to turn: the planner finds no path, recovery
     // backs off straight (capped by the map clearance), and the replan goes around.
-    let log = mission(10.0);
+    let log = mission(10.0, false);
     assert!(log.contains("recovery done"), "the vehicle got there without the recovery:\n{log}");
 }

@@ -31,7 +31,7 @@ impl CellState {
 }
 
 /// Where a grid lies in the ENU frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GridGeometry {
     /// ENU position of the south-west corner of cell (0, 0), metres.
     pub origin: Point2,

@@ -62,3 +62,40 @@ async fn status_and_kill_over_the_socket() {
     assert!(!socket.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The watchdog's probe goes through the root's mailbox: it answers while the root takes
+/// messages, not while the root is stuck in a child's start, and not once stopped.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn ping_answers_only_while_the_root_takes_messages() {
+    let journal = Journal::default();
+    let gate = Arc::new(tokio::sync::Semaphore::new(0));
+    let plan = StartPlan { gate: Some(gate.clone()), ..StartPlan::default() };
+    let calls = plan.calls.clone();
+    let spec = SupervisorSpec::new(Strategy::OneForOne).with_backoff(Backoff::NONE).child(probe(
+        "heartbeat",
+        RestartType::Permanent,
+        &journal,
+        plan,
+    ));
+    let tree = SupervisionTree::new("ugv", spec, Arc::new(RecordingHook::default()), Hardware::Simulated).unwrap();
+    assert!(!tree.ping(Duration::from_millis(10)).await, "no root before start");
+    let mut events = tree.subscribe();
+    tree.start().await.unwrap();
+    assert!(tree.ping(DEADLINE).await);
+
+    // The restart's pre_start waits on the gate, inside the root's handler.
+    tree.kill("heartbeat").unwrap();
+    let restarting = calls.clone();
+    assert!(tokio::task::spawn_blocking(move || eventually(
+        || restarting.load(std::sync::atomic::Ordering::SeqCst) == 2
+    ))
+    .await
+    .unwrap());
+    assert!(!tree.ping(Duration::from_millis(200)).await, "a root stuck in a start must not answer");
+    gate.add_permits(1);
+    started(&mut events, "ugv/heartbeat", 2).await;
+    assert!(tree.ping(DEADLINE).await);
+
+    tree.shutdown().await.unwrap();
+    assert!(!tree.ping(Duration::from_millis(10)).await, "a stopped root does not answer");
+}

@@ -127,19 +127,16 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// The systemd watchdog loop: the probe reads the tree's status on a blocking thread within
-/// half the ping interval, so a wedged registry or a starved runtime withholds the ping and
-/// systemd restarts the process. It keeps pinging while the safe state is held (the process
-/// must stay up then).
+/// The systemd watchdog loop: each ping waits for the root supervisor to answer a probe
+/// from its mailbox within half the ping interval, so a wedged supervisor or a starved
+/// runtime withholds the ping and systemd restarts the process. It keeps pinging while the
+/// safe state is held (the process must stay up then).
 async fn watchdog(notifier: SystemdNotifier, tree: Arc<SupervisionTree>) {
     let budget = notifier.ping_interval().unwrap_or_default() / 2;
     notifier
         .run_watchdog(|| {
             let tree = tree.clone();
-            async move {
-                let probe = tokio::task::spawn_blocking(move || tree.status());
-                matches!(tokio::time::timeout(budget, probe).await, Ok(Ok(_)))
-            }
+            async move { tree.ping(budget).await }
         })
         .await;
 }

@@ -107,16 +107,21 @@ fn table(s: &TreeStatus) -> String {
     let w = s.actors.iter().map(|a| a.path.len()).max().unwrap_or(4).max(4);
     let _ = writeln!(
         out,
-        "{:w$}  {:10}  {:10}  {:>4}  {:>8}  {:>5}  {:>9}  LAST FAILURE",
+        "{:w$}  {:16}  {:10}  {:>4}  {:>8}  {:>5}  {:>9}  LAST FAILURE",
         "PATH", "KIND", "STATE", "INC", "RESTARTS", "LOST", "UPTIME_S"
     );
     for a in &s.actors {
         let failure = a.last_failure.as_ref().map(|f| f.cause.as_str()).unwrap_or("-");
+        // A process child shows the process it runs in: `process 4711`.
+        let kind = match a.os_pid {
+            Some(pid) => format!("{} {pid}", a.kind),
+            None => a.kind.clone(),
+        };
         let _ = writeln!(
             out,
-            "{:w$}  {:10}  {:10}  {:>4}  {:>8}  {:>5}  {:>9.1}  {}",
+            "{:w$}  {:16}  {:10}  {:>4}  {:>8}  {:>5}  {:>9.1}  {}",
             a.path,
-            a.kind,
+            kind,
             a.state.as_str(),
             a.incarnation,
             a.restarts,

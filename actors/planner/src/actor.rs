@@ -1,19 +1,29 @@
-//! The thin actor shell around [`Planner`] and [`ReplanRule`]: it keeps the latest window,
-//! pose and target victim, replans only when the rule says so, and hands each new plan to
-//! a sink the tree wires up (tracking control and scout tasking).
+//! The thin actor shell around [`PlannerCore`]: it forwards each input to the core and
+//! hands each new plan to a sink the tree wires up (tracking control and scout tasking).
+//!
+//! The core runs in this process, or — `[supervisor.children.planner] isolation =
+//! "process"` — in a child process of the supervisor (the same binary, hidden subcommand
+//! `__isolated-child --child planner`), reached over iceoryx2 ([`crate::isolated`]). The
+//! mailbox stays here either way, so peers' handles do not change. When the child exits
+//! (SIGKILL, a crash) or does not answer in time, this actor fails and the supervisor
+//! restarts it with a fresh process; `glide status` lists it as `process`, with its pid.
+//! Every incarnation starts from the latest window, pose and target ([`LatestInputs`]), so
+//! a restarted planner replans at once.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Instant;
 
 use glide_mapping::actor::GridUpdate;
 use glide_messages::geometry::{Point2, Pose2};
-use glide_messages::grid::GridView;
 use glide_messages::local::{Plan, PlanStatus};
 use glide_runtime::config::UgvParams;
-use glide_runtime::supervisor::{ChildSpec, RestartType};
+use glide_runtime::isolation::{failure, fatal, CallFailure, ExitReport, IsolatedClient, ProcessChildArgs};
+use glide_runtime::supervisor::{ChildSpec, OsPid, RestartType};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
-use crate::{Planner, PlannerConfig, ReplanReason, ReplanRule};
+use crate::core::{LatestInputs, PlannerCore, PlannerInput};
+use crate::isolated::{decode_reply, encode_request};
+use crate::PlannerConfig;
 
 /// Where plans go.
 pub type PlanSink = Arc<dyn Fn(Plan) + Send + Sync>;
@@ -27,9 +37,12 @@ pub enum PlannerMsg {
     Pose(Pose2),
     /// The victim to drive to next (from ordering); `None` when there is none.
     Target(Option<Point2>),
+    /// The planner's child process ended (sent by its watcher when isolated): fails this
+    /// incarnation, so the supervisor restarts it with a fresh process.
+    Exited(ExitReport),
 }
 
-/// The planner actor (stateless value; the [`Planner`] is its state).
+/// The planner actor (stateless value; the core is its state).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PlannerActor;
 
@@ -41,41 +54,58 @@ pub struct PlannerArgs {
     pub ugv: UgvParams,
     /// Where plans go.
     pub sink: PlanSink,
+    /// Run the core in a child process started like this (`None`: in this process).
+    pub isolation: Option<ProcessChildArgs>,
+    /// Where the child's pid goes for `glide status`.
+    pub os_pid: Option<OsPid>,
+    /// The latest inputs, kept across incarnations.
+    pub latest: Arc<Mutex<LatestInputs>>,
+}
+
+enum Engine {
+    Local(Box<PlannerCore>),
+    Isolated(IsolatedClient),
 }
 
 /// The actor's state.
 pub struct PlannerState {
-    planner: Planner,
-    rule: ReplanRule,
+    engine: Engine,
     sink: PlanSink,
-    grid: Option<GridUpdate>,
-    pose: Option<Pose2>,
-    target: Option<Point2>,
-    plan: Option<Plan>,
-    seq: u64,
+    latest: Arc<Mutex<LatestInputs>>,
     epoch: Instant,
+    /// The status of this incarnation's last plan (a change is logged).
+    last_status: Option<PlanStatus>,
 }
 
 impl PlannerState {
-    fn replan(&mut self, reason: ReplanReason) {
-        let (Some(grid), Some(pose)) = (&self.grid, self.pose) else {
-            return;
-        };
-        self.seq += 1;
+    fn latest(&self) -> MutexGuard<'_, LatestInputs> {
+        self.latest.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Give `input` to the core; a plan it makes goes to the sink. Fails when the isolated
+    /// child is gone, hung, or answers with something that is not a plan.
+    async fn take(&mut self, input: PlannerInput) -> Result<(), ActorProcessingErr> {
+        let seq = self.latest().take_seq();
         let stamp_us = self.epoch.elapsed().as_micros() as u64;
-        let plan = match self.target {
-            None => {
-                Plan { seq: self.seq, stamp_us, goal: pose.position(), status: PlanStatus::Idle, poses: Vec::new() }
-            }
-            Some(victim) => {
-                let view = GridView { geometry: grid.geometry, cells: &grid.cells };
-                let (plan, stats) = self.planner.plan_to_victim(&view, pose, victim, self.seq, stamp_us);
-                tracing::debug!(?reason, status = ?plan.status, expansions = stats.expansions, "replanned");
-                plan
-            }
+        let plan = match &mut self.engine {
+            Engine::Local(core) => core.on(input, seq, stamp_us),
+            Engine::Isolated(client) => match client.call(&encode_request(&input, seq, stamp_us)).await {
+                Ok(reply) => decode_reply(&reply).map_err(|e| failure(client, &format!("sent a bad reply: {e}")))?,
+                Err(CallFailure::Actor(why)) => {
+                    tracing::warn!(child = client.name(), %why, "the isolated planner refused an input");
+                    None
+                }
+                Err(e) => return Err(failure(client, &fatal(&e).unwrap_or_else(|| e.to_string()))),
+            },
         };
-        self.plan = Some(plan.clone());
-        (self.sink)(plan);
+        if let Some(plan) = plan {
+            if self.last_status != Some(plan.status) {
+                self.last_status = Some(plan.status);
+                tracing::info!(seq = plan.seq, status = ?plan.status, length_m = plan.length_m(), "new plan status");
+            }
+            (self.sink)(plan);
+        }
+        Ok(())
     }
 }
 
@@ -86,20 +116,25 @@ impl Actor for PlannerActor {
 
     async fn pre_start(
         &self,
-        _myself: ActorRef<Self::Msg>,
+        myself: ActorRef<Self::Msg>,
         args: PlannerArgs,
     ) -> Result<PlannerState, ActorProcessingErr> {
-        Ok(PlannerState {
-            rule: ReplanRule::new(&args.config),
-            planner: Planner::new(args.config, &args.ugv),
-            sink: args.sink,
-            grid: None,
-            pose: None,
-            target: None,
-            plan: None,
-            seq: 0,
-            epoch: Instant::now(),
-        })
+        let engine = match args.isolation {
+            None => Engine::Local(Box::new(PlannerCore::new(args.config, &args.ugv))),
+            Some(child) => {
+                let on_exit = move |report| {
+                    let _ = myself.cast(PlannerMsg::Exited(report));
+                };
+                Engine::Isolated(IsolatedClient::start(child, args.os_pid, on_exit).await?)
+            }
+        };
+        let mut state =
+            PlannerState { engine, sink: args.sink, latest: args.latest, epoch: Instant::now(), last_status: None };
+        let replay = state.latest().replay();
+        for input in replay {
+            state.take(input).await?;
+        }
+        Ok(state)
     }
 
     async fn handle(
@@ -108,45 +143,56 @@ impl Actor for PlannerActor {
         msg: PlannerMsg,
         state: &mut PlannerState,
     ) -> Result<(), ActorProcessingErr> {
-        let reason = match msg {
-            PlannerMsg::Map(update) => {
-                let change = update.change;
-                state.grid = Some(update);
-                match (&state.grid, state.pose, state.target) {
-                    (Some(g), Some(pose), Some(_)) => {
-                        let view = GridView { geometry: g.geometry, cells: &g.cells };
-                        state.rule.on_map_change(state.plan.as_ref(), pose, &change, &view)
-                    }
-                    _ => None,
-                }
-            }
-            PlannerMsg::Pose(p) => {
-                let first = state.pose.is_none();
-                state.pose = Some(p);
-                match state.target {
-                    Some(_) if first => Some(ReplanReason::NoPlan),
-                    Some(_) => state.rule.on_pose(state.plan.as_ref(), p),
-                    None => None,
-                }
-            }
-            PlannerMsg::Target(t) => {
-                let changed = t != state.target;
-                state.target = t;
-                changed.then(|| state.rule.on_victim_added())
+        let input = match msg {
+            PlannerMsg::Map(update) => PlannerInput::Map(update),
+            PlannerMsg::Pose(p) => PlannerInput::Pose(p),
+            PlannerMsg::Target(t) => PlannerInput::Target(t),
+            PlannerMsg::Exited(report) => {
+                return Err(match &state.engine {
+                    Engine::Isolated(client) => failure(client, &report.to_string()),
+                    Engine::Local(_) => format!("told that a child process {report}, but none runs").into(),
+                })
             }
         };
-        if let Some(r) = reason {
-            state.replan(r);
+        state.latest().record(&input);
+        state.take(input).await
+    }
+
+    async fn post_stop(
+        &self,
+        _myself: ActorRef<Self::Msg>,
+        state: &mut PlannerState,
+    ) -> Result<(), ActorProcessingErr> {
+        if let Engine::Isolated(client) = &mut state.engine {
+            client.stop().await;
         }
         Ok(())
     }
 }
 
-/// The supervision child spec of the planner actor (`"planner"`, permanent).
-pub fn child(config: PlannerConfig, ugv: UgvParams, sink: PlanSink) -> ChildSpec {
-    ChildSpec::new("planner", RestartType::Permanent, move |_ctx| {
-        Ok((PlannerActor, PlannerArgs { config: config.clone(), ugv: ugv.clone(), sink: sink.clone() }))
-    })
+/// The supervision child spec of the planner actor (`"planner"`, permanent), its core in
+/// this process, or in a child process started as `isolation` says (kind `process`).
+pub fn child(config: PlannerConfig, ugv: UgvParams, sink: PlanSink, isolation: Option<ProcessChildArgs>) -> ChildSpec {
+    let latest = Arc::new(Mutex::new(LatestInputs::default()));
+    let process = isolation.is_some();
+    let spec = ChildSpec::new("planner", RestartType::Permanent, move |ctx| {
+        Ok((
+            PlannerActor,
+            PlannerArgs {
+                config: config.clone(),
+                ugv: ugv.clone(),
+                sink: sink.clone(),
+                isolation: isolation.clone(),
+                os_pid: Some(ctx.os_pid()),
+                latest: latest.clone(),
+            },
+        ))
+    });
+    if process {
+        spec.as_process()
+    } else {
+        spec
+    }
 }
 
 #[cfg(test)]
@@ -164,7 +210,14 @@ mod tests {
         let got: Arc<Mutex<Vec<Plan>>> = Arc::default();
         let sink_got = got.clone();
         let sink: PlanSink = Arc::new(move |p| sink_got.lock().unwrap().push(p));
-        let args = PlannerArgs { config: PlannerConfig::default(), ugv: UgvParams::default(), sink };
+        let args = PlannerArgs {
+            config: PlannerConfig::default(),
+            ugv: UgvParams::default(),
+            sink,
+            isolation: None,
+            os_pid: None,
+            latest: Arc::default(),
+        };
         let (actor, handle) = Actor::spawn(None, PlannerActor, args).await.unwrap();
         let mut mapper = Mapper::new(MappingConfig::default(), &UgvParams::default());
         let publish = |m: &mut Mapper| {

@@ -12,13 +12,15 @@
 //! subscribes to the shm services itself, zero-copy.
 
 mod actor;
+mod client;
 mod config;
 mod envelope;
 mod error;
 mod host;
 mod process;
 
-pub use actor::{process_child, IsolatedMsg, ProcessChildActor, ProcessChildArgs, ProcessChildState};
+pub use actor::{failure, fatal, process_child, IsolatedMsg, ProcessChildActor, ProcessChildState};
+pub use client::{IsolatedClient, ProcessChildArgs};
 pub use config::{IsolationConfig, CHILD_NAME_ENV, CHILD_PREFIX_ENV, CHILD_SUBCOMMAND};
 pub use envelope::{EnvelopeHeader, EnvelopeKind};
 pub use error::{CallFailure, HostError, SpawnError};

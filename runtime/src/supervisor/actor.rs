@@ -70,6 +70,8 @@ pub(crate) enum Request {
     },
     Shutdown(RpcReplyPort<Result<(), ShutdownError>>),
     Reset(RpcReplyPort<Result<(), ResetError>>),
+    /// Liveness probe (the systemd watchdog): answered from the mailbox, in turn.
+    Ping(RpcReplyPort<()>),
 }
 
 /// The message type of a supervisor (opaque: use [`super::SupervisionTree`]'s methods).
@@ -452,6 +454,9 @@ impl Actor for SupervisorActor {
             Request::Reset(reply) => {
                 let r = st.reset(&myself).await;
                 let _ = reply.send(r);
+            }
+            Request::Ping(reply) => {
+                let _ = reply.send(());
             }
         }
         Ok(())

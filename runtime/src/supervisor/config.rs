@@ -27,6 +27,21 @@ pub struct ChildPolicy {
     pub backoff_max_ms: Option<u64>,
     /// Graceful-stop timeout, seconds.
     pub shutdown_timeout_s: Option<f64>,
+    /// Where the actor's core runs (default: in the supervisor's process). Only actors
+    /// that support it may be isolated (the vehicle's config validation says which).
+    pub isolation: Option<Isolation>,
+}
+
+/// Where a child's core runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Isolation {
+    /// In the supervisor's process (the default).
+    #[default]
+    InProcess,
+    /// In a child process of the supervisor (the same binary), restarted when it exits or
+    /// is killed; reached over iceoryx2.
+    Process,
 }
 
 /// `[supervisor]`.
@@ -85,6 +100,11 @@ impl SupervisorConfig {
             ))
             .with_shutdown_timeout(secs(self.shutdown_timeout_s))
             .with_buffer(self.restart_buffer)
+    }
+
+    /// Where child `name`'s core runs.
+    pub fn isolation_of(&self, name: &str) -> Isolation {
+        self.children.get(name).and_then(|p| p.isolation).unwrap_or_default()
     }
 
     /// Apply the overrides configured for `child` (by its name); the rest stays as the

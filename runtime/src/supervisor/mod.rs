@@ -76,13 +76,15 @@
 //! [`AlarmBoard`]: `ctx.alarms().raise("planner/no-path", Severity::Warning, "...")`, and
 //! `clear("planner/no-path")` when it is over.
 //!
-//! # Process isolation (seam)
+//! # Process isolation
 //!
-//! A child process is supervised through an actor that owns it: its `pre_start` spawns the
-//! process, it fails (returns `Err` from a handler) when the process exits unexpectedly,
-//! and its `post_stop` terminates the process. Declare it with [`ChildSpec::new`] and mark
-//! it [`ChildSpec::as_process`]; restart strategy, intensity, handles and status then apply
-//! unchanged.
+//! A child process is supervised through an actor that owns it (see
+//! [`crate::isolation`]): its `pre_start` spawns the process, it fails (returns `Err` from
+//! a handler) when the process exits unexpectedly, and its `post_stop` terminates the
+//! process. Declare it with [`ChildSpec::new`] and mark it [`ChildSpec::as_process`];
+//! restart strategy, intensity, handles and status then apply unchanged, and the shell
+//! records the process id for `glide status` through [`ChildContext::os_pid`]. A vehicle
+//! config asks for it per child: `[supervisor.children.<name>] isolation = "process"`.
 //!
 //! # Limits
 //!
@@ -102,10 +104,10 @@ mod tree;
 mod wrapper;
 
 pub use actor::{ResetError, ShutdownError, SupervisorMsg};
-pub use config::{ChildPolicy, SupervisorConfig};
+pub use config::{ChildPolicy, Isolation, SupervisorConfig};
 pub use handle::{CallError, Handle, SendError};
 pub use hardware::{Adapter, Hardware};
-pub use registry::{ChildKind, LookupError, Registry};
+pub use registry::{ChildKind, LookupError, OsPid, Registry};
 pub use restart::{Backoff, RestartIntensity, RestartLog, RestartType, Strategy};
 pub use safe_state::{OperatorReset, SafeState, SafeStateSet};
 pub use spec::{ChildContext, ChildSpec, StartError, SupervisorSpec};

@@ -72,6 +72,32 @@ pub(crate) struct ChildRecord {
     pub(crate) running_since: Option<Instant>,
     /// Set by `glide kill` so the coming termination counts as a failure.
     pub(crate) fault_injected: bool,
+    /// The OS process of a process child, while it runs.
+    pub(crate) os_pid: Option<u32>,
+}
+
+/// Where a process child's shell records the id of the OS process it owns, for
+/// `glide status` (from [`super::ChildContext::os_pid`]).
+#[derive(Clone)]
+pub struct OsPid(Option<Arc<Mutex<ChildRecord>>>);
+
+impl std::fmt::Debug for OsPid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("OsPid")
+    }
+}
+
+impl OsPid {
+    pub(crate) fn of(entry: Option<&Entry>) -> Self {
+        Self(entry.map(|e| e.record.clone()))
+    }
+
+    /// Record `pid` (`None` once the process is gone).
+    pub fn set(&self, pid: Option<u32>) {
+        if let Some(r) = &self.0 {
+            r.lock().unwrap_or_else(|p| p.into_inner()).os_pid = pid;
+        }
+    }
 }
 
 #[derive(Clone)]
@@ -105,6 +131,7 @@ impl Entry {
             lost_messages: lost,
             refused_messages: refused,
             last_failure: r.last_failure.clone(),
+            os_pid: r.os_pid,
             uptime_s: match (r.state, r.running_since) {
                 (ChildState::Running, Some(t)) => t.elapsed().as_secs_f64(),
                 _ => 0.0,
@@ -160,6 +187,7 @@ impl Registry {
                 last_failure: None,
                 running_since: None,
                 fault_injected: false,
+                os_pid: None,
             })),
         };
         let mut inner = self.inner.write().unwrap_or_else(|p| p.into_inner());

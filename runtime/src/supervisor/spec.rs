@@ -10,7 +10,7 @@ use std::time::Duration;
 use ractor::{Actor, ActorCell, Message};
 
 use super::handle::{Counters, Handle, Slot};
-use super::registry::{ChildKind, Entry, LookupError, Registry};
+use super::registry::{ChildKind, Entry, LookupError, OsPid, Registry};
 use super::restart::{Backoff, RestartIntensity, RestartType, Strategy};
 use super::tree::TreeView;
 use super::wrapper::Supervised;
@@ -71,6 +71,11 @@ impl ChildContext {
     /// This child's own stable handle (to give to peers in replies).
     pub fn own_handle<M: Message>(&self) -> Result<Handle<M>, LookupError> {
         self.tree.registry().handle(&self.path)
+    }
+
+    /// Where a process child records its OS process id for `glide status`.
+    pub fn os_pid(&self) -> OsPid {
+        OsPid::of(self.tree.registry().entry(&self.path).ok().as_ref())
     }
 
     /// The tree's alarm board, for `glide status`.

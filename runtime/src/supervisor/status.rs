@@ -81,6 +81,9 @@ pub struct ActorStatus {
     pub refused_messages: u64,
     /// The last failure.
     pub last_failure: Option<Failure>,
+    /// The OS process id of a `process` child while its process runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub os_pid: Option<u32>,
     /// Seconds the current incarnation has been running (0 when not running).
     pub uptime_s: f64,
 }

@@ -405,6 +405,18 @@ impl SupervisionTree {
         Ok(())
     }
 
+    /// Liveness probe: true when the root supervisor took a ping from its mailbox and
+    /// answered within `timeout` (false when it is busy past it, dead, or not started).
+    /// A supervisor busy restarting a child answers once that is done.
+    pub async fn ping(&self, timeout: Duration) -> bool {
+        let Some(root) = self.root() else { return false };
+        let (tx, rx) = ractor::concurrency::oneshot();
+        if root.cast(SupervisorMsg(Request::Ping(tx.into()))).is_err() {
+            return false;
+        }
+        matches!(tokio::time::timeout(timeout, rx).await, Ok(Ok(())))
+    }
+
     /// Operator reset of a held safe state: the hook returns, the tree starts afresh.
     pub async fn reset(&self) -> Result<(), ResetError> {
         let root = self.root().ok_or(ResetError::NotRunning)?;
