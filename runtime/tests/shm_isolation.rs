@@ -93,6 +93,7 @@ async fn process_isolated_actor_survives_sigkill() {
     assert_ne!(pid, std::process::id(), "the actor runs in another process");
     let status = tree.registry().status_of("accumulator").unwrap();
     assert_eq!((status.kind.as_str(), status.incarnation), ("process", 1));
+    assert_eq!(status.os_pid, Some(pid), "glide status shows the child's process");
 
     let killed = std::process::Command::new("kill").args(["-KILL", &pid.to_string()]).status().unwrap();
     assert!(killed.success());
@@ -114,6 +115,7 @@ async fn process_isolated_actor_survives_sigkill() {
     let status = tree.registry().status_of("accumulator").unwrap();
     assert_eq!(status.kind, "process");
     assert_eq!((status.incarnation, status.restarts), (2, 1));
+    assert_eq!(status.os_pid, Some(new_pid));
     let failure = status.last_failure.expect("the kill is recorded");
     assert!(format!("{failure:?}").contains("SIGKILL"), "{failure:?}");
 
@@ -140,4 +142,5 @@ async fn process_isolated_actor_survives_sigkill() {
     assert_eq!((status.incarnation, status.restarts), (3, 2));
 
     tree.shutdown().await.unwrap();
+    assert_eq!(tree.registry().status_of("accumulator").unwrap().os_pid, None, "no process once stopped");
 }

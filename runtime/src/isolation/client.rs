@@ -48,6 +48,15 @@ impl std::fmt::Debug for IsolatedClient {
     }
 }
 
+/// Dropping the client (its actor killed without `post_stop`) kills the process too.
+impl Drop for IsolatedClient {
+    fn drop(&mut self) {
+        if let Some(slot) = &self.os_pid {
+            slot.clear(self.pid());
+        }
+    }
+}
+
 impl IsolatedClient {
     /// Open the parent's ports, spawn the process and wait for its `Ready` (within
     /// `start_timeout_ms`). `on_exit` runs once when the process ends, however it ends
@@ -92,7 +101,7 @@ impl IsolatedClient {
         }
         tracing::info!(child = %name, pid = process.pid(), "isolated child started");
         if let Some(slot) = &os_pid {
-            slot.set(Some(process.pid()));
+            slot.set(process.pid());
         }
         let (exit_tx, exit) = watch::channel(None);
         tokio::spawn(async move {
@@ -161,9 +170,6 @@ impl IsolatedClient {
             Ok(Ok(report)) => Some(report.map_or(String::from("ended"), |r| r.to_string())),
             _ => None,
         };
-        if let Some(slot) = &self.os_pid {
-            slot.set(None);
-        }
         match reaped {
             Some(report) => tracing::info!(child = %self.args.name, pid, %report, "isolated child stopped"),
             None => tracing::warn!(child = %self.args.name, pid, "isolated child not reaped in time"),

@@ -92,10 +92,20 @@ impl OsPid {
         Self(entry.map(|e| e.record.clone()))
     }
 
-    /// Record `pid` (`None` once the process is gone).
-    pub fn set(&self, pid: Option<u32>) {
+    /// Record `pid` as the child's process.
+    pub fn set(&self, pid: u32) {
         if let Some(r) = &self.0 {
-            r.lock().unwrap_or_else(|p| p.into_inner()).os_pid = pid;
+            r.lock().unwrap_or_else(|p| p.into_inner()).os_pid = Some(pid);
+        }
+    }
+
+    /// Forget `pid` once it is gone (unless a newer process was recorded meanwhile).
+    pub fn clear(&self, pid: u32) {
+        if let Some(r) = &self.0 {
+            let mut r = r.lock().unwrap_or_else(|p| p.into_inner());
+            if r.os_pid == Some(pid) {
+                r.os_pid = None;
+            }
         }
     }
 }
