@@ -64,7 +64,7 @@ pub struct PlannerArgs {
 
 enum Engine {
     Local(Box<PlannerCore>),
-    Isolated(IsolatedClient),
+    Isolated(Box<IsolatedClient>),
 }
 
 /// The actor's state.
@@ -125,7 +125,7 @@ impl Actor for PlannerActor {
                 let on_exit = move |report| {
                     let _ = myself.cast(PlannerMsg::Exited(report));
                 };
-                Engine::Isolated(IsolatedClient::start(child, args.os_pid, on_exit).await?)
+                Engine::Isolated(Box::new(IsolatedClient::start(child, args.os_pid, on_exit).await?))
             }
         };
         let mut state =
