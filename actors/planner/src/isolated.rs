@@ -44,7 +44,8 @@ pub enum WireInput<'a> {
     Map {
         /// Where it lies.
         geometry: GridGeometry,
-        /// Its cell codes.
+        /// Its cell codes (one memcpy on each side, not a byte-by-byte sequence).
+        #[serde(serialize_with = "as_bytes")]
         cells: &'a [u8],
         /// What changed.
         change: MapChange,
@@ -53,6 +54,10 @@ pub enum WireInput<'a> {
     Pose(Pose2),
     /// A target.
     Target(Option<Point2>),
+}
+
+fn as_bytes<S: serde::Serializer>(cells: &&[u8], s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_bytes(cells)
 }
 
 impl<'a> WireInput<'a> {
