@@ -97,6 +97,15 @@ impl VehicleConfig {
         Ok(cfg)
     }
 
+    /// Load `path` for a subcommand: on error, say why on stderr and give the config
+    /// error's exit code (2).
+    pub(crate) fn load_or_exit(path: &Path) -> Result<Self, std::process::ExitCode> {
+        Self::load(path).map_err(|e| {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(ConfigError::EXIT_CODE)
+        })
+    }
+
     /// This vehicle's role (validated to exist at load).
     pub(crate) fn role(&self) -> Role {
         self.fleet.vehicle(&self.vehicle.name).map(|v| v.role).unwrap_or(Role::Ugv)

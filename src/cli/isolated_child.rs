@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use glide_runtime::config::ConfigError;
 use glide_runtime::isolation::{run_child, ChildArgs};
 
 use crate::config::VehicleConfig;
@@ -23,12 +22,9 @@ pub(crate) struct Args {
 }
 
 pub(crate) fn main(args: Args) -> ExitCode {
-    let cfg = match VehicleConfig::load(&args.config) {
+    let cfg = match VehicleConfig::load_or_exit(&args.config) {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(ConfigError::EXIT_CODE);
-        }
+        Err(code) => return code,
     };
     let env = match ChildArgs::from_env() {
         Ok(a) if a.name == args.child => a,

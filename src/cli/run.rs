@@ -39,12 +39,9 @@ pub(crate) struct Args {
 }
 
 pub(crate) fn main(args: Args) -> ExitCode {
-    let cfg = match VehicleConfig::load(&args.config) {
+    let cfg = match VehicleConfig::load_or_exit(&args.config) {
         Ok(c) => c,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(ConfigError::EXIT_CODE);
-        }
+        Err(code) => return code,
     };
     let runtime = match tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("glide").build() {
         Ok(r) => r,
