@@ -43,7 +43,7 @@ impl<'a> Heuristic<'a> {
     /// (0 once within the tolerance), divided by the top speed.
     pub fn paper(&self, x: f64, y: f64, heading_rad: f64) -> f64 {
         let (dx, dy) = (self.goal.x - x, self.goal.y - y);
-        let d = dx.hypot(dy);
+        let d = (dx * dx + dy * dy).sqrt();
         if d <= self.tolerance_m {
             return 0.0;
         }
@@ -54,13 +54,25 @@ impl<'a> Heuristic<'a> {
     /// The estimate at a pose; `None` when the field says the goal cannot be reached from
     /// its cell (the node is pruned).
     pub fn estimate(&self, x: f64, y: f64, heading_rad: f64) -> Option<f64> {
-        let h = self.paper(x, y, heading_rad);
         match self.field {
-            None => Some(h),
-            Some(f) => {
-                let m = f.metres_at(Point2::new(x, y))?;
-                Some(h.max((m - self.tolerance_m).max(0.0) * self.inv_speed))
-            }
+            None => Some(self.paper(x, y, heading_rad)),
+            Some(f) => self.with_field(x, y, heading_rad, f.metres_at(Point2::new(x, y))),
         }
+    }
+
+    /// The combined estimate at a pose given the field's distance of its cell, metres
+    /// (`None`: unreachable, the node is pruned): what [`Heuristic::estimate`] returns with
+    /// a field, for a caller that reads the field itself (the planner's lazily grown one).
+    pub fn with_field(&self, x: f64, y: f64, heading_rad: f64, field_m: Option<f64>) -> Option<f64> {
+        let m = field_m?;
+        let field = (m - self.tolerance_m).max(0.0) * self.inv_speed;
+        // The paper's term is at most (d + λ) / v (Δθ ≤ π): skip its arctangent when the
+        // field's term is larger (with a margin far above rounding: the same value).
+        let (dx, dy) = (self.goal.x - x, self.goal.y - y);
+        let d = (dx * dx + dy * dy).sqrt();
+        if d <= self.tolerance_m || field > (d + self.lambda) * self.inv_speed * (1.0 + 1e-9) {
+            return Some(field.max(0.0));
+        }
+        Some(self.paper(x, y, heading_rad).max(field))
     }
 }

@@ -182,6 +182,11 @@ impl Lattice {
         self.resolution_m
     }
 
+    /// The longest primitive, metres: no sample lies farther than this from its start.
+    pub fn max_length_m(&self) -> f64 {
+        self.primitives.iter().flatten().map(|p| p.length_m).fold(0.0, f64::max)
+    }
+
     /// The minimum turning radius the arcs use, metres.
     pub fn turning_radius_m(&self) -> f64 {
         self.turning_radius_m
@@ -218,14 +223,16 @@ impl Lattice {
         let g = view.geometry;
         let inv = 1.0 / g.resolution_m;
         let tol2 = goal.tolerance_m * goal.tolerance_m;
+        let (width, height) = (f64::from(g.width), f64::from(g.height));
         for (i, s) in prim.samples.iter().enumerate() {
             let (sx, sy) = (x + s.dx, y + s.dy);
-            let cx = ((sx - g.origin.x) * inv).floor();
-            let cy = ((sy - g.origin.y) * inv).floor();
-            if cx < 0.0 || cy < 0.0 || cx >= f64::from(g.width) || cy >= f64::from(g.height) {
+            let fx = (sx - g.origin.x) * inv;
+            let fy = (sy - g.origin.y) * inv;
+            // In the grid; then truncation is the floor (no libm call).
+            if !(fx >= 0.0 && fy >= 0.0 && fx < width && fy < height) {
                 return None;
             }
-            let idx = cy as usize * g.width as usize + cx as usize;
+            let idx = fy as usize * g.width as usize + fx as usize;
             if view.cells[idx] == CellState::Occupied as u8 {
                 let forgiven = escape.is_some_and(|e| (sx - e.centre.x).hypot(sy - e.centre.y) <= e.radius_m);
                 if !forgiven {
@@ -292,7 +299,15 @@ impl Lattice {
 
 /// An angle wrapped into (−π, π].
 pub fn wrap(a: f64) -> f64 {
-    let r = a.rem_euclid(TAU);
+    // `rem_euclid` without its `fmod` call for the angles the planner subtracts (within
+    // two turns; the same result: fmod is exact there).
+    let r = if a > -TAU && a < 0.0 {
+        a + TAU
+    } else if (0.0..TAU).contains(&a) {
+        a
+    } else {
+        a.rem_euclid(TAU)
+    };
     if r > PI {
         r - TAU
     } else {

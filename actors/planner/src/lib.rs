@@ -26,6 +26,7 @@ mod lazy_field;
 mod planner;
 mod proxy;
 mod replan;
+mod state_index;
 
 pub use config::{HeuristicKind, PlannerConfig};
 pub use distance_field::{distance_field, DistanceField, DIAGONAL_UNITS, SIDE_UNITS, UNREACHABLE};

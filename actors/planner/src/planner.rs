@@ -9,7 +9,8 @@ use glide_messages::local::{Plan, PlanStatus};
 use glide_runtime::config::UgvParams;
 
 use crate::lattice::{Escape, GoalRegion, Lattice, LatticePose, Successor};
-use crate::{proxy_goal, DistanceField, GoalKind, Heuristic, HeuristicKind, PlannerConfig};
+use crate::state_index::StateIndex;
+use crate::{proxy_goal, GoalKind, Heuristic, HeuristicKind, LazyField, PlannerConfig};
 
 const NONE: u32 = u32::MAX;
 
@@ -54,19 +55,16 @@ impl Node {
     }
 }
 
-/// The planner: the lattice, the distance field and the search buffers (one word per
-/// lattice state, `cells x heading bins`, holding the generation that last visited it and
-/// the node it maps to, so a lookup is one cache miss; allocated on the first plan
-/// and reused; a new plan bumps the generation instead of clearing them).
+/// The planner: the lattice, the distance field and the search buffers (the nodes, the
+/// open list and the state → node index, allocated on the first plan and reused).
 #[derive(Debug, Clone)]
 pub struct Planner {
     config: PlannerConfig,
     ugv: UgvParams,
     lattice: Lattice,
-    field: DistanceField,
+    field: LazyField,
     field_key: Option<(GridGeometry, (u32, u32))>,
-    visit: Vec<u64>,
-    generation: u32,
+    index: StateIndex,
     nodes: Vec<Node>,
     open: BinaryHeap<Reverse<(u64, u32)>>,
     chain: Vec<u32>,
@@ -81,10 +79,9 @@ impl Planner {
             config,
             ugv: ugv.clone(),
             lattice,
-            field: DistanceField::new(),
+            field: LazyField::new(),
             field_key: None,
-            visit: Vec::new(),
-            generation: 0,
+            index: StateIndex::default(),
             nodes: Vec::new(),
             open: BinaryHeap::new(),
             chain: Vec::new(),
@@ -101,8 +98,9 @@ impl Planner {
         &self.lattice
     }
 
-    /// The distance field of the last combined-heuristic search.
-    pub fn field(&self) -> &DistanceField {
+    /// The distance field of the last combined-heuristic search, grown as far as that
+    /// search asked.
+    pub fn field(&self) -> &LazyField {
         &self.field
     }
 
@@ -183,28 +181,20 @@ impl Planner {
         if combined {
             let key = (g, goal_cell);
             if !(reuse_field && self.field_key == Some(key)) {
-                self.field.compute_coarse(view, goal_cell, self.config.field_downsample);
+                self.field.reset(view, goal_cell, start_cell, self.config.field_downsample);
                 self.field_key = Some(key);
             }
-            if escape.is_none() && self.field.metres(start_cell.0, start_cell.1).is_none() {
+            // Grows the field from the goal to the start: the band the search will ask about.
+            if escape.is_none() && self.field.metres(view, start_cell.0, start_cell.1).is_none() {
                 return result;
             }
         }
-        let field = combined.then_some(&self.field);
         let tol = self.config.goal_tolerance_m;
-        let h = Heuristic::new(self.config.heuristic, self.config.lambda, self.ugv.max_speed_mps, goal, tol, field);
+        // The planner reads its lazily grown field itself (`Heuristic::with_field`).
+        let h = Heuristic::new(self.config.heuristic, self.config.lambda, self.ugv.max_speed_mps, goal, tol, None);
         let region = GoalRegion { point: goal, tolerance_m: tol };
         let bins = self.lattice.bins() as usize;
-        let states = g.len() * bins;
-        if self.visit.len() != states {
-            self.visit = vec![0; states];
-            self.generation = 0;
-        }
-        self.generation = self.generation.wrapping_add(1);
-        if self.generation == 0 {
-            self.visit.fill(0);
-            self.generation = 1;
-        }
+        self.index.reset(g.len(), bins);
         self.nodes.clear();
         self.open.clear();
 
@@ -220,31 +210,54 @@ impl Planner {
             closed: false,
             goal: start.position().distance(goal) <= tol,
         };
-        let key0 = (g.index(start_cell.0, start_cell.1)) * bins + bin0 as usize;
-        self.visit[key0] = visit_word(self.generation, 0);
+        self.index.insert(g.index(start_cell.0, start_cell.1), bin0 as usize, 0);
         self.nodes.push(start_node);
         self.open.push(Reverse((entry(0.0, 0.0), 0)));
         let inv = 1.0 / g.resolution_m;
+        let (width, height) = (f64::from(g.width), f64::from(g.height));
+        // No sample of a primitive lies farther from its start than its length: a node
+        // farther than this from the goal cannot reach it part-way along any primitive.
+        let reach = self.lattice.max_length_m() + tol + 1e-6;
+        let Self { lattice, field, index, nodes, open, config, .. } = self;
+        let max_expansions = config.max_expansions;
+        // The cell holding (x, y); `None` off the grid.
+        let cell_of = |x: f64, y: f64| {
+            let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
+            (fx >= 0.0 && fy >= 0.0 && fx < width && fy < height).then(|| fy as usize * g.width as usize + fx as usize)
+        };
 
-        while let Some(Reverse((_, n))) = self.open.pop() {
-            let node = self.nodes[n as usize];
+        while let Some(Reverse((_, n))) = open.pop() {
+            let node = nodes[n as usize];
             if node.closed {
                 continue;
             }
-            self.nodes[n as usize].closed = true;
+            nodes[n as usize].closed = true;
             if node.goal {
                 result.found = true;
                 result.cost_s = node.g;
                 self.reconstruct(n, out);
                 return result;
             }
-            if result.stats.expansions >= self.config.max_expansions {
+            if result.stats.expansions >= max_expansions {
                 break;
             }
             result.stats.expansions += 1;
-            for p in 0..self.lattice.primitives(node.bin).len() as u16 {
-                let Some(s): Option<Successor> = self.lattice.try_primitive(view, node.pose(), p, &region, escape)
-                else {
+            let far = (node.x - goal.x).powi(2) + (node.y - goal.y).powi(2) > reach * reach;
+            for (p, prim) in lattice.primitives(node.bin).iter().enumerate() {
+                let p = p as u16;
+                if far {
+                    // The successor is the primitive's end: settle the cheap questions (off
+                    // the grid, closed, no improvement) before its collision check.
+                    let Some(last) = prim.samples.last() else { continue };
+                    let Some(cell) = cell_of(node.x + last.dx, node.y + last.dy) else { continue };
+                    if let Some(id) = index.get(cell, prim.end_bin as usize) {
+                        let old = &nodes[id as usize];
+                        if old.closed || node.g + prim.cost_s >= old.g {
+                            continue;
+                        }
+                    }
+                }
+                let Some(s): Option<Successor> = lattice.try_primitive(view, node.pose(), p, &region, escape) else {
                     continue;
                 };
                 let g_new = node.g + s.cost_s;
@@ -261,26 +274,29 @@ impl Planner {
                 };
                 if s.reaches_goal {
                     // Goal nodes are not merged by state: the cheapest one pops first.
-                    let id = self.nodes.len() as u32;
-                    self.nodes.push(fresh);
-                    self.open.push(Reverse((entry(g_new, g_new), id)));
+                    let id = nodes.len() as u32;
+                    nodes.push(fresh);
+                    open.push(Reverse((entry(g_new, g_new), id)));
                     result.stats.generated += 1;
                     continue;
                 }
-                let cx = ((s.x - g.origin.x) * inv).floor() as usize;
-                let cy = ((s.y - g.origin.y) * inv).floor() as usize;
-                let key = (cy * g.width as usize + cx) * bins + s.bin as usize;
-                let word = self.visit[key];
-                let existing = ((word >> 32) as u32 == self.generation).then_some(word as u32);
+                // In the grid: the primitive's samples all were.
+                let Some(cell) = cell_of(s.x, s.y) else { continue };
+                let existing = index.get(cell, s.bin as usize);
                 // Settle the cheap questions (closed, not an improvement) before the heuristic.
                 if let Some(id) = existing {
-                    let old = &self.nodes[id as usize];
+                    let old = &nodes[id as usize];
                     if old.closed || g_new >= old.g {
                         continue;
                     }
                 }
-                let heading = self.lattice.heading_of(s.bin);
-                let est = match h.estimate(s.x, s.y, heading) {
+                let heading = lattice.heading_of(s.bin);
+                let est = if combined {
+                    h.with_field(s.x, s.y, heading, field.metres_at(view, Point2::new(s.x, s.y)))
+                } else {
+                    Some(h.paper(s.x, s.y, heading))
+                };
+                let est = match est {
                     Some(v) => v,
                     // Unreachable per the field; inside the escape zone the field is blind.
                     None if escape.is_some_and(|e| (s.x - e.centre.x).hypot(s.y - e.centre.y) <= e.radius_m) => {
@@ -292,18 +308,18 @@ impl Planner {
                     Some(id) => {
                         // The cheaper arrival's pose replaces the old one, so the path stays
                         // continuous (the parent's primitive ends exactly here).
-                        self.nodes[id as usize] = fresh;
+                        nodes[id as usize] = fresh;
                         id
                     }
                     None => {
-                        let id = self.nodes.len() as u32;
-                        self.visit[key] = visit_word(self.generation, id);
-                        self.nodes.push(fresh);
+                        let id = nodes.len() as u32;
+                        index.insert(cell, s.bin as usize, id);
+                        nodes.push(fresh);
                         id
                     }
                 };
                 result.stats.generated += 1;
-                self.open.push(Reverse((entry(g_new + est, g_new), id)));
+                open.push(Reverse((entry(g_new + est, g_new), id)));
             }
         }
         result
@@ -352,11 +368,6 @@ impl Planner {
             self.lattice.append_poses(a.pose(), b.primitive, b.samples_used, out);
         }
     }
-}
-
-/// A visit word: the generation above the node id.
-fn visit_word(generation: u32, id: u32) -> u64 {
-    (u64::from(generation) << 32) | u64::from(id)
 }
 
 /// An open-list key: `f` (non-negative, so its bits order like the value), ties broken
