@@ -25,19 +25,29 @@ use glide_messages::grid::{CellState, GridGeometry, GridView};
 use crate::DistanceField;
 use crate::{DIAGONAL_UNITS, SIDE_UNITS, UNREACHABLE};
 
+// A cell's word: its distance in the low 32 bits, these flags above.
 /// The wall status of the cell has been read.
-const CLASSIFIED: u8 = 1;
+const CLASSIFIED: u64 = 1 << 32;
 /// The cell is a wall (read, or the padding border).
-const BLOCKED: u8 = 2;
-/// `units` holds a tentative distance.
-const TOUCHED: u8 = 4;
-/// `units` holds the exact distance.
-const CLOSED: u8 = 8;
+const BLOCKED: u64 = 2 << 32;
+/// The distance is tentative.
+const TOUCHED: u64 = 4 << 32;
+/// The distance is exact.
+const CLOSED: u64 = 8 << 32;
 /// Buckets of the circular queue: a power of two above the largest step of `f`.
 const BUCKETS: usize = 256;
 const _: () = assert!(BUCKETS > 2 * DIAGONAL_UNITS as usize);
 /// `h` per diagonal beyond a side: `DIAGONAL_UNITS - SIDE_UNITS`.
 const DIAGONAL_EXTRA: u32 = DIAGONAL_UNITS - SIDE_UNITS;
+
+/// What [`LazyField::bound_at`] knows of a cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FieldBound {
+    /// Settled: the distance, metres (`None`: the goal cannot be reached from it).
+    Exact(Option<f64>),
+    /// Not settled yet: the distance is at least this, metres.
+    AtLeast(f64),
+}
 
 /// A distance field from one goal cell, settled on demand. See the module docs.
 #[derive(Debug, Clone, Default)]
@@ -50,10 +60,11 @@ pub struct LazyField {
     pw: usize,
     /// The start's padded field cell (x, y): the backward search's target.
     target: (u32, u32),
-    /// Per padded field cell: the bits above.
-    state: Vec<u8>,
-    /// Per padded field cell: the distance when `TOUCHED`.
-    units: Vec<u32>,
+    /// The goal's padded field cell (x, y).
+    goal: (u32, u32),
+    /// Per padded field cell: the flags above and, when `TOUCHED`, the distance (one
+    /// load per neighbour).
+    cells: Vec<u64>,
     /// Entries (padded cell x | y << 16, g) by `f % BUCKETS`.
     buckets: Vec<Vec<(u32, u32)>>,
     /// The `f` being popped.
@@ -84,9 +95,8 @@ impl LazyField {
         self.dims = (w, h);
         self.pw = w + 2;
         self.target = ((start.0 as usize / f + 1) as u32, (start.1 as usize / f + 1) as u32);
-        self.state.clear();
-        self.state.resize(self.pw * (h + 2), 0);
-        self.units.resize(self.pw * (h + 2), UNREACHABLE);
+        self.cells.clear();
+        self.cells.resize(self.pw * (h + 2), 0);
         self.buckets.resize_with(BUCKETS, Vec::new);
         self.buckets.iter_mut().for_each(Vec::clear);
         self.f = 0;
@@ -99,17 +109,17 @@ impl LazyField {
         }
         let pw = self.pw;
         for x in 0..pw {
-            self.state[x] = CLASSIFIED | BLOCKED;
-            self.state[(h + 1) * pw + x] = CLASSIFIED | BLOCKED;
+            self.cells[x] = CLASSIFIED | BLOCKED;
+            self.cells[(h + 1) * pw + x] = CLASSIFIED | BLOCKED;
         }
         for y in 0..h + 2 {
-            self.state[y * pw] = CLASSIFIED | BLOCKED;
-            self.state[y * pw + w + 1] = CLASSIFIED | BLOCKED;
+            self.cells[y * pw] = CLASSIFIED | BLOCKED;
+            self.cells[y * pw + w + 1] = CLASSIFIED | BLOCKED;
         }
         let (gx, gy) = (goal.0 as usize / f + 1, goal.1 as usize / f + 1);
         let i = gy * pw + gx;
-        self.state[i] |= TOUCHED;
-        self.units[i] = 0;
+        self.goal = (gx as u32, gy as u32);
+        self.cells[i] |= TOUCHED;
         self.f = self.octile(gx as u32, gy as u32);
         self.buckets[self.f as usize % BUCKETS].push((gx as u32 | (gy as u32) << 16, 0));
         self.pending = 1;
@@ -156,11 +166,72 @@ impl LazyField {
         let (cx, cy) = ((fx * inv_f) as usize, (fy * inv_f) as usize);
         // (cx, cy) may round up onto the padding border, which is a wall, as in the full field.
         let i = (cy + 1) * self.pw + cx + 1;
-        if i >= self.state.len() {
+        if i >= self.cells.len() {
             return None;
         }
         let u = self.query(view, i);
         self.to_metres(u)
+    }
+
+    /// The padded field cell of ENU point `p`, by [`DistanceField::metres_at`]'s cell
+    /// arithmetic; `None` off the grid.
+    fn index_at(&self, p: Point2) -> Option<usize> {
+        let g = self.geometry?;
+        let inv = 1.0 / g.resolution_m;
+        let (fx, fy) = ((p.x - g.origin.x) * inv, (p.y - g.origin.y) * inv);
+        if !(fx >= 0.0 && fy >= 0.0 && fx < f64::from(g.width) && fy < f64::from(g.height)) {
+            return None;
+        }
+        let inv_f = 1.0 / f64::from(self.factor);
+        let (cx, cy) = ((fx * inv_f) as usize, (fy * inv_f) as usize);
+        // (cx, cy) may round up onto the padding border, which is a wall, as in the full field.
+        let i = (cy + 1) * self.pw + cx + 1;
+        (i < self.cells.len()).then_some(i)
+    }
+
+    /// What the field knows of the cell holding `p` without growing: its exact distance
+    /// (metres, `None` when unreachable or off the grid) once settled, else a lower bound.
+    pub fn bound_at(&mut self, view: &GridView<'_>, p: Point2) -> FieldBound {
+        self.tighten_at(view, p, 0.0)
+    }
+
+    /// Like [`LazyField::bound_at`], growing the field until the cell is settled or its lower
+    /// bound reaches `need_m` metres (`f64::INFINITY`: until settled).
+    pub fn tighten_at(&mut self, view: &GridView<'_>, p: Point2, need_m: f64) -> FieldBound {
+        let Some(i) = self.index_at(p) else { return FieldBound::Exact(None) };
+        let Some(g) = self.geometry else { return FieldBound::Exact(None) };
+        let s = self.cells[i];
+        if s & CLOSED != 0 {
+            return FieldBound::Exact(self.to_metres(s as u32));
+        }
+        let (x, y) = ((i % self.pw) as u32, (i / self.pw) as u32);
+        if s & TOUCHED == 0 && !self.open_at(view, x, y) {
+            return FieldBound::Exact(None);
+        }
+        let per_unit = g.resolution_m * f64::from(self.factor) / f64::from(SIDE_UNITS);
+        // Units at or above `need_m` (saturating: an infinite need grows to the end).
+        let need = (need_m / per_unit).ceil().min(f64::from(u32::MAX - 1)).max(0.0) as u32;
+        let to_goal = SIDE_UNITS * x.abs_diff(self.goal.0).max(y.abs_diff(self.goal.1))
+            + DIAGONAL_EXTRA * x.abs_diff(self.goal.0).min(y.abs_diff(self.goal.1));
+        let to_target = self.octile(x, y);
+        loop {
+            if self.cells[i] & CLOSED != 0 {
+                return FieldBound::Exact(self.to_metres(self.cells[i] as u32));
+            }
+            if self.pending == 0 {
+                return FieldBound::Exact(None);
+            }
+            // Every cell whose distance plus octile distance to the target is below `f` is
+            // closed, and no path is shorter than the octile distance.
+            let lower = self.f.saturating_sub(to_target).max(to_goal);
+            if lower >= need {
+                // The same arithmetic as an exact value's, so a bound never rounds above it.
+                return FieldBound::AtLeast(
+                    f64::from(lower) * g.resolution_m * f64::from(self.factor) / f64::from(SIDE_UNITS),
+                );
+            }
+            self.expand_next(view);
+        }
     }
 
     fn to_metres(&self, u: u32) -> Option<f64> {
@@ -178,12 +249,11 @@ impl LazyField {
 
     /// Whether padded cell (x, y) is open, reading its wall status from the view on first
     /// touch.
-    #[inline]
+    #[inline(always)]
     fn open_at(&mut self, view: &GridView<'_>, x: u32, y: u32) -> bool {
         let i = y as usize * self.pw + x as usize;
-        let s = self.state[i];
-        if s & CLASSIFIED != 0 {
-            return s & BLOCKED == 0;
+        if self.cells[i] & CLASSIFIED != 0 {
+            return self.cells[i] & BLOCKED == 0;
         }
         self.classify(view, i, x, y)
     }
@@ -203,16 +273,16 @@ impl LazyField {
         } else {
             (y0..(y0 + f).min(fh)).any(|y| c[y * fw + x0..y * fw + (x0 + f).min(fw)].iter().any(|&b| b != occ))
         };
-        self.state[i] |= CLASSIFIED | if open { 0 } else { BLOCKED };
+        self.cells[i] |= CLASSIFIED | if open { 0 } else { BLOCKED };
         open
     }
 
     /// The exact distance of padded cell `i`, resuming the backward search until it is
     /// closed or the reachable cells run out.
     fn query(&mut self, view: &GridView<'_>, i: usize) -> u32 {
-        let s = self.state[i];
+        let s = self.cells[i];
         if s & CLOSED != 0 {
-            return self.units[i];
+            return s as u32;
         }
         if s & TOUCHED == 0 {
             let (x, y) = ((i % self.pw) as u32, (i / self.pw) as u32);
@@ -220,12 +290,12 @@ impl LazyField {
                 return UNREACHABLE;
             }
         }
-        while self.state[i] & CLOSED == 0 {
+        while self.cells[i] & CLOSED == 0 {
             if !self.expand_next(view) {
                 return UNREACHABLE;
             }
         }
-        self.units[i]
+        self.cells[i] as u32
     }
 
     /// Close the next cell of the backward search and relax its neighbours; false when
@@ -240,7 +310,8 @@ impl LazyField {
                 Some(e) => {
                     self.pending -= 1;
                     let i = (e.0 >> 16) as usize * self.pw + (e.0 & 0xffff) as usize;
-                    if self.state[i] & CLOSED == 0 && self.units[i] == e.1 {
+                    let c = self.cells[i];
+                    if c & CLOSED == 0 && c as u32 == e.1 {
                         break e;
                     }
                 }
@@ -249,7 +320,7 @@ impl LazyField {
         };
         let (x, y) = (xy & 0xffff, xy >> 16);
         let i = y as usize * self.pw + x as usize;
-        self.state[i] |= CLOSED;
+        self.cells[i] |= CLOSED;
         self.settled += 1;
         let ol = self.open_at(view, x - 1, y);
         let or = self.open_at(view, x + 1, y);
@@ -283,13 +354,12 @@ impl LazyField {
         true
     }
 
-    #[inline]
+    #[inline(always)]
     fn relax(&mut self, x: u32, y: u32, nd: u32) {
         let j = y as usize * self.pw + x as usize;
-        let s = self.state[j];
-        if s & TOUCHED == 0 || nd < self.units[j] {
-            self.state[j] = s | TOUCHED;
-            self.units[j] = nd;
+        let c = self.cells[j];
+        if c & TOUCHED == 0 || nd < c as u32 {
+            self.cells[j] = (c & !u64::from(u32::MAX)) | TOUCHED | u64::from(nd);
             let f = nd + self.octile(x, y);
             self.buckets[f as usize % BUCKETS].push((x | y << 16, nd));
             self.pending += 1;
@@ -365,6 +435,36 @@ mod tests {
                     );
                     assert_eq!(lazy.metres(&v, x, y), full.metres(x, y));
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn bounds_never_exceed_the_distance_and_tighten_to_it() {
+        for seed in 0..20u64 {
+            let (w, h) = (41, 33);
+            let cells = random_map(w, h, seed, 14);
+            let v = grid(w, h, &cells);
+            let (goal, start) = ((3, 5), (37, 28));
+            let mut full = DistanceField::new();
+            full.compute_coarse(&v, goal, 2);
+            let mut lazy = LazyField::new();
+            lazy.reset(&v, goal, start, 2);
+            for k in 0..w * h {
+                let c = (k * 7919) % (w * h);
+                let p = v.geometry.center_of(c % w, c / w);
+                let exact = full.metres_at(p);
+                match lazy.bound_at(&v, p) {
+                    FieldBound::Exact(m) => assert_eq!(m, exact),
+                    FieldBound::AtLeast(m) => assert!(exact.is_none_or(|e| m <= e), "bound {m} above {exact:?}"),
+                }
+                // Asking for a bound of 3 m more either settles the cell or raises the bound.
+                let need = exact.map_or(10.0, |e| e.min(3.0 + (c % 5) as f64));
+                match lazy.tighten_at(&v, p, need) {
+                    FieldBound::Exact(m) => assert_eq!(m, exact),
+                    FieldBound::AtLeast(m) => assert!(m >= need - 1e-9 && exact.is_none_or(|e| m <= e)),
+                }
+                assert_eq!(lazy.tighten_at(&v, p, f64::INFINITY), FieldBound::Exact(exact));
             }
         }
     }

@@ -32,7 +32,7 @@ pub use config::{HeuristicKind, PlannerConfig};
 pub use distance_field::{distance_field, DistanceField, DIAGONAL_UNITS, SIDE_UNITS, UNREACHABLE};
 pub use heuristic::Heuristic;
 pub use lattice::Lattice;
-pub use lazy_field::LazyField;
+pub use lazy_field::{FieldBound, LazyField};
 pub use planner::{Planner, SearchResult, SearchStats};
 pub use proxy::{proxy_goal, GoalKind, ProxyGoal};
 pub use replan::{nearest_pose, ReplanReason, ReplanRule};

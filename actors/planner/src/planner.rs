@@ -10,7 +10,7 @@ use glide_runtime::config::UgvParams;
 
 use crate::lattice::{Escape, GoalRegion, Lattice, LatticePose, Successor};
 use crate::state_index::StateIndex;
-use crate::{proxy_goal, GoalKind, Heuristic, HeuristicKind, LazyField, PlannerConfig};
+use crate::{proxy_goal, FieldBound, GoalKind, Heuristic, HeuristicKind, LazyField, PlannerConfig};
 
 const NONE: u32 = u32::MAX;
 
@@ -47,6 +47,10 @@ struct Node {
     samples_used: u16,
     closed: bool,
     goal: bool,
+    /// Its open-list key: an entry with another key is stale.
+    key: u64,
+    /// The key's heuristic is a lower bound (its field cell is not settled yet).
+    bound: bool,
 }
 
 impl Node {
@@ -209,6 +213,8 @@ impl Planner {
             samples_used: 0,
             closed: false,
             goal: start.position().distance(goal) <= tol,
+            key: entry(0.0, 0.0),
+            bound: false,
         };
         self.index.insert(g.index(start_cell.0, start_cell.1), bin0 as usize, 0);
         self.nodes.push(start_node);
@@ -220,15 +226,42 @@ impl Planner {
         let reach = self.lattice.max_length_m() + tol + 1e-6;
         let Self { lattice, field, index, nodes, open, config, .. } = self;
         let max_expansions = config.max_expansions;
+        let speed = self.ugv.max_speed_mps.max(1e-3);
         // The cell holding (x, y); `None` off the grid.
         let cell_of = |x: f64, y: f64| {
             let (fx, fy) = ((x - g.origin.x) * inv, (y - g.origin.y) * inv);
             (fx >= 0.0 && fy >= 0.0 && fx < width && fy < height).then(|| fy as usize * g.width as usize + fx as usize)
         };
 
-        while let Some(Reverse((_, n))) = open.pop() {
+        while let Some(Reverse((key, n))) = open.pop() {
             let node = nodes[n as usize];
-            if node.closed {
+            if node.closed || key != node.key {
+                continue;
+            }
+            if node.bound {
+                // Its field distance is only bounded: grow the field until the key is exact
+                // or no longer comes first, and queue it again. Nodes are expanded in the
+                // order exact keys give; only the field cells that order needs are settled.
+                let next = open.peek().map(|Reverse((k, _))| *k);
+                // The field term (m − tolerance) / v reaches the next key's f at this m.
+                let need_m = next.map_or(f64::INFINITY, |k| (key_f(k) - node.g).max(0.0) * speed + tol);
+                let heading = lattice.heading_of(node.bin);
+                let p = Point2::new(node.x, node.y);
+                let mut bounded = field.tighten_at(view, p, need_m);
+                let mut k = keyed(&h, node, heading, bounded);
+                if matches!(bounded, FieldBound::AtLeast(_)) && k.is_some_and(|k| next.is_some_and(|nk| k <= nk)) {
+                    bounded = field.tighten_at(view, p, f64::INFINITY);
+                    k = keyed(&h, node, heading, bounded);
+                }
+                let Some(k) = k else {
+                    // Unreachable per the field: pruned, as the exact heuristic prunes it.
+                    nodes[n as usize].closed = true;
+                    continue;
+                };
+                let slot = &mut nodes[n as usize];
+                slot.key = k;
+                slot.bound = matches!(bounded, FieldBound::AtLeast(_));
+                open.push(Reverse((k, n)));
                 continue;
             }
             nodes[n as usize].closed = true;
@@ -271,12 +304,14 @@ impl Planner {
                     samples_used: s.samples_used,
                     closed: false,
                     goal: s.reaches_goal,
+                    key: entry(g_new, g_new),
+                    bound: false,
                 };
                 if s.reaches_goal {
                     // Goal nodes are not merged by state: the cheapest one pops first.
                     let id = nodes.len() as u32;
                     nodes.push(fresh);
-                    open.push(Reverse((entry(g_new, g_new), id)));
+                    open.push(Reverse((fresh.key, id)));
                     result.stats.generated += 1;
                     continue;
                 }
@@ -291,10 +326,20 @@ impl Planner {
                     }
                 }
                 let heading = lattice.heading_of(s.bin);
-                let est = if combined {
+                let mut bound = false;
+                let est = if !combined {
+                    Some(h.paper(s.x, s.y, heading))
+                } else if escape.is_some() {
                     h.with_field(s.x, s.y, heading, field.metres_at(view, Point2::new(s.x, s.y)))
                 } else {
-                    Some(h.paper(s.x, s.y, heading))
+                    // What the field knows without growing; a bound is made exact on pop.
+                    match field.bound_at(view, Point2::new(s.x, s.y)) {
+                        FieldBound::Exact(m) => h.with_field(s.x, s.y, heading, m),
+                        FieldBound::AtLeast(m) => {
+                            bound = true;
+                            h.with_field(s.x, s.y, heading, Some(m))
+                        }
+                    }
                 };
                 let est = match est {
                     Some(v) => v,
@@ -304,6 +349,7 @@ impl Planner {
                     }
                     None => continue,
                 };
+                let fresh = Node { key: entry(g_new + est, g_new), bound, ..fresh };
                 let id = match existing {
                     Some(id) => {
                         // The cheaper arrival's pose replaces the old one, so the path stays
@@ -319,7 +365,7 @@ impl Planner {
                     }
                 };
                 result.stats.generated += 1;
-                open.push(Reverse((entry(g_new + est, g_new), id)));
+                open.push(Reverse((fresh.key, id)));
             }
         }
         result
@@ -368,6 +414,21 @@ impl Planner {
             self.lattice.append_poses(a.pose(), b.primitive, b.samples_used, out);
         }
     }
+}
+
+/// The open-list key of `node` at `heading` given what the field knows of its cell; `None`
+/// when the field says the goal cannot be reached from it.
+fn keyed(h: &Heuristic<'_>, node: Node, heading: f64, bounded: FieldBound) -> Option<u64> {
+    let m = match bounded {
+        FieldBound::Exact(m) => m,
+        FieldBound::AtLeast(m) => Some(m),
+    };
+    h.with_field(node.x, node.y, heading, m).map(|est| entry(node.g + est, node.g))
+}
+
+/// The `f` of an open-list key.
+fn key_f(key: u64) -> f64 {
+    f64::from(f32::from_bits((key >> 32) as u32))
 }
 
 /// An open-list key: `f` (non-negative, so its bits order like the value), ties broken
