@@ -15,6 +15,7 @@ mod inbox;
 mod isolation;
 mod live;
 mod peer;
+mod png;
 mod tree;
 mod uav;
 mod ugv;

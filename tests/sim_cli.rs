@@ -12,8 +12,8 @@ fn glide() -> Command {
 #[test]
 fn glide_sim_prints_a_successful_mission_and_writes_its_picture() {
     let dir = tempfile::tempdir().unwrap();
-    let svg = dir.path().join("sim.svg");
-    let out = glide().args(["sim", "--svg"]).arg(&svg).output().unwrap();
+    let (svg, png) = (dir.path().join("sim.svg"), dir.path().join("sim.png"));
+    let out = glide().args(["sim", "--svg"]).arg(&svg).arg("--png").arg(&png).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("GLIDE") && stdout.contains("SUCCESS"), "{stdout}");
@@ -22,6 +22,8 @@ fn glide_sim_prints_a_successful_mission_and_writes_its_picture() {
     }
     let picture = std::fs::read_to_string(&svg).unwrap();
     assert!(picture.starts_with("<svg") && picture.contains("<polyline"), "trajectories drawn");
+    let raster = std::fs::read(&png).unwrap();
+    assert!(raster.starts_with(b"\x89PNG\r\n\x1a\n") && raster.len() > 10_000, "the PNG twin is written");
 }
 
 #[test]
@@ -41,6 +43,7 @@ fn glide_sim_json_and_can_log() {
             "--svg",
         ])
         .arg(dir.path().join("p.svg"))
+        .args(["--png", "none"])
         .arg("--can-log")
         .arg(&log)
         .output()

@@ -38,6 +38,9 @@ pub(crate) struct Args {
     /// Where to write the picture (SVG).
     #[arg(long, default_value = "out/sim.svg")]
     svg: PathBuf,
+    /// Where to write the picture as PNG too (`none`: no PNG).
+    #[arg(long, default_value = "out/sim.png")]
+    png: PathBuf,
     /// Write every drive-by-wire frame as a `candump -L` log, stamped in simulated time.
     #[arg(long)]
     can_log: Option<PathBuf>,
@@ -123,6 +126,16 @@ pub(crate) fn main(args: Args) -> ExitCode {
         eprintln!("error: cannot write the picture {}: {e}", args.svg.display());
         return ExitCode::FAILURE;
     }
+    let png = (args.png.as_os_str() != "none").then_some(&args.png);
+    if let Some(path) = png {
+        let written = crate::png::svg_to_png(&svg, 2.0)
+            .map_err(|e| e.to_string())
+            .and_then(|bytes| write_file(path, &bytes).map_err(|e| e.to_string()));
+        if let Err(e) = written {
+            eprintln!("error: cannot write the picture {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+    }
     if args.json {
         match serde_json::to_string(&result) {
             Ok(line) => println!("{line}"),
@@ -163,7 +176,10 @@ pub(crate) fn main(args: Args) -> ExitCode {
             result.scout_distance_m, result.scout_setpoints, result.obstacle_reports
         );
         println!("  drive-by-wire    {} CAN frames to PACMOD", result.can_frames);
-        println!("  picture          {}", args.svg.display());
+        match png {
+            Some(p) => println!("  picture          {}, {}", args.svg.display(), p.display()),
+            None => println!("  picture          {}", args.svg.display()),
+        }
         if let Some(p) = &args.can_log {
             println!("  CAN log          {}", p.display());
         }
