@@ -147,12 +147,13 @@ impl Actor for PlannerActor {
             PlannerMsg::Map(update) => PlannerInput::Map(update),
             PlannerMsg::Pose(p) => PlannerInput::Pose(p),
             PlannerMsg::Target(t) => PlannerInput::Target(t),
-            PlannerMsg::Exited(report) => {
-                return Err(match &state.engine {
-                    Engine::Isolated(client) => failure(client, &report.to_string()),
-                    Engine::Local(_) => format!("told that a child process {report}, but none runs").into(),
-                })
-            }
+            PlannerMsg::Exited(report) => match &state.engine {
+                Engine::Isolated(client) => return Err(failure(client, &report.to_string())),
+                Engine::Local(_) => {
+                    tracing::warn!(%report, "ignored a child-process exit: this planner runs in-process");
+                    return Ok(());
+                }
+            },
         };
         state.latest().record(&input);
         state.take(input).await
