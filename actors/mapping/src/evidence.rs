@@ -1,6 +1,6 @@
-//! The per-cell evidence rules: clamped log-odds plus the source of obstacle evidence.
+//! The per-cell evidence rules: clamped log-odds plus the source of the evidence.
 //!
-//! Two rules go beyond OctoMap's plain log-odds sum, both on the safe side:
+//! Three rules go beyond OctoMap's plain log-odds sum:
 //!
 //! - **An obstacle observation discards accumulated free belief** before adding its hit
 //!   (`l = max(l, 0) + hit`): a cell seen free a hundred times must not need a dozen hits
@@ -9,6 +9,16 @@
 //!   [`LIDAR_OCCUPIED`]; aerial misses skip such cells. Only LiDAR misses (the obstacle is
 //!   seen gone from up close) lower them and clear the flag once the cell is no longer
 //!   occupied.
+//! - **LiDAR-free is not overturned by a single aerial hit**: a cell the LiDAR has seen
+//!   free carries [`LIDAR_FREE`], and an aerial hit on it only adds its log-odds (no
+//!   discarding of that free belief). A georeferenced report is off by its georegistration
+//!   error (GPS plus attitude, half a metre and more from 15 m), the LiDAR sees the cell
+//!   from a few metres; without this rule every aerial frame re-marks the cells beside a
+//!   wall that the LiDAR has just cleared, the planning window flickers next to the vehicle
+//!   and the path beside the wall is "blocked" at the frame rate. Aerial hits that keep
+//!   coming (an obstacle that really appeared out of the LiDAR's view) still win: from
+//!   the clamped free belief, five frames of hit-and-footprint evidence (2.5 s at 2 Hz) mark
+//!   the cell occupied again, and a LiDAR hit always marks it at once.
 
 use glide_messages::grid::CellState;
 
@@ -16,6 +26,9 @@ use crate::MappingConfig;
 
 /// Flag bit: the cell's occupied belief comes from (or is confirmed by) LiDAR.
 pub const LIDAR_OCCUPIED: u8 = 1;
+/// Flag bit: the cell's free belief comes from LiDAR (set by a LiDAR miss that leaves it
+/// free; cleared by a LiDAR hit, or once aerial hits have made it occupied).
+pub const LIDAR_FREE: u8 = 2;
 
 /// Where an observation comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,9 +77,17 @@ impl Rules {
     /// Apply one observation to a cell's log-odds and flags.
     pub fn observe(&self, log_odds: &mut f32, flags: &mut u8, occupied: bool, source: Source) {
         if occupied {
+            if source == Source::Aerial && *flags & LIDAR_FREE != 0 {
+                *log_odds = (*log_odds + self.hit).min(self.max);
+                if *log_odds > self.occupied_above {
+                    *flags &= !LIDAR_FREE;
+                }
+                return;
+            }
             *log_odds = (log_odds.max(0.0) + self.hit).min(self.max);
             if source == Source::Lidar {
                 *flags |= LIDAR_OCCUPIED;
+                *flags &= !LIDAR_FREE;
             }
             return;
         }
@@ -76,6 +97,9 @@ impl Rules {
         *log_odds = (*log_odds + self.miss).max(self.min);
         if *log_odds <= self.occupied_above {
             *flags &= !LIDAR_OCCUPIED;
+        }
+        if source == Source::Lidar && *log_odds < self.free_below {
+            *flags |= LIDAR_FREE;
         }
     }
 }
@@ -123,6 +147,54 @@ mod tests {
         let (mut l, mut f) = (-2.0, 0);
         r.observe(&mut l, &mut f, true, Source::Aerial);
         assert_eq!(r.state(l), CellState::Occupied);
+    }
+
+    /// One aerial frame over a cell: the obstacle report's hit, then the footprint's miss.
+    fn aerial_frame(r: &Rules, l: &mut f32, f: &mut u8) {
+        r.observe(l, f, true, Source::Aerial);
+        r.observe(l, f, false, Source::Aerial);
+    }
+
+    #[test]
+    fn an_aerial_hit_does_not_overturn_lidar_free_but_persistent_ones_do() {
+        let r = rules();
+        let (mut l, mut f) = (0.0, 0);
+        for _ in 0..10 {
+            r.observe(&mut l, &mut f, false, Source::Lidar);
+        }
+        assert_eq!((r.state(l), f & LIDAR_FREE), (CellState::Free, LIDAR_FREE));
+        // A georeferenced report shifted onto the cell: it stays free, and the LiDAR's
+        // next misses (5 per aerial frame at 10 Hz) take back what the hit added.
+        aerial_frame(&r, &mut l, &mut f);
+        assert_eq!(r.state(l), CellState::Free);
+        r.observe(&mut l, &mut f, false, Source::Lidar);
+        r.observe(&mut l, &mut f, false, Source::Lidar);
+        assert_eq!(l, -2.0);
+        // Out of the LiDAR's view, reports that keep coming win within five frames.
+        let frames = (1..=10)
+            .find(|_| {
+                aerial_frame(&r, &mut l, &mut f);
+                r.state(l) == CellState::Occupied
+            })
+            .expect("persistent aerial evidence marks the cell");
+        assert_eq!(frames, 5);
+        assert_eq!(f & LIDAR_FREE, 0, "the flag is gone once aerial evidence has won");
+        // Without LiDAR free belief, one aerial hit still marks an aerially-free cell.
+        let (mut l, mut f) = (-2.0, 0);
+        aerial_frame(&r, &mut l, &mut f);
+        assert_eq!(r.state(l), CellState::Occupied);
+    }
+
+    #[test]
+    fn a_lidar_hit_overrides_lidar_free_at_once() {
+        let r = rules();
+        let (mut l, mut f) = (0.0, 0);
+        for _ in 0..10 {
+            r.observe(&mut l, &mut f, false, Source::Lidar);
+        }
+        r.observe(&mut l, &mut f, true, Source::Lidar);
+        assert_eq!(r.state(l), CellState::Occupied);
+        assert_eq!(f, LIDAR_OCCUPIED);
     }
 
     #[test]
