@@ -22,6 +22,13 @@ pub struct TrackingConfig {
     pub max_lateral_accel_mps2: f64,
     /// How far ahead the path's curvature is looked at, metres.
     pub curvature_preview_m: f64,
+    /// Lateral error allowed to build up while the steering slews to the angle pure pursuit
+    /// asks for: the speed is capped so that the distance covered during the slew (at the
+    /// vehicle's steering rate and acceleration limits) drifts no farther, metres.
+    pub steering_lag_error_m: f64,
+    /// The steering cap never asks for less than this, m/s (keep it above the recovery
+    /// watchdog's `min_commanded_speed_mps`, so a slow slew still counts as motion).
+    pub min_steering_speed_mps: f64,
     /// Deceleration planned toward the plan's end: `v ≤ √(2 a d)`, m/s².
     pub goal_decel_mps2: f64,
     /// Within this distance of a victim (a plan that reaches its goal) the vehicle has
@@ -61,6 +68,8 @@ impl Default for TrackingConfig {
             cruise_speed_mps: 2.0,
             max_lateral_accel_mps2: 0.5,
             curvature_preview_m: 6.0,
+            steering_lag_error_m: 0.2,
+            min_steering_speed_mps: 0.3,
             goal_decel_mps2: 0.5,
             arrival_radius_m: 2.0,
             max_path_offset_m: 5.0,
@@ -91,6 +100,8 @@ impl Validate for TrackingConfig {
         v.range("cruise_speed_mps", self.cruise_speed_mps, 0.0, 10.0);
         v.positive("max_lateral_accel_mps2", self.max_lateral_accel_mps2);
         v.range("curvature_preview_m", self.curvature_preview_m, 0.0, 100.0);
+        v.positive("steering_lag_error_m", self.steering_lag_error_m);
+        v.range("min_steering_speed_mps", self.min_steering_speed_mps, 0.0, 10.0);
         v.positive("goal_decel_mps2", self.goal_decel_mps2);
         v.positive("arrival_radius_m", self.arrival_radius_m);
         v.positive("max_path_offset_m", self.max_path_offset_m);

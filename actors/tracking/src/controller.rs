@@ -172,9 +172,30 @@ impl TrackingController {
         let bend = self.path.max_curvature(at.arc_m, cfg.curvature_preview_m).max(curvature.abs());
         let curve_cap = if bend > 1e-9 { (cfg.max_lateral_accel_mps2 / bend).sqrt() } else { f64::INFINITY };
         let end_cap = (2.0 * cfg.goal_decel_mps2 * at.remaining_m.max(0.0)).sqrt();
-        let desired = cfg.cruise_speed_mps.min(curve_cap).min(end_cap);
+        let steer_cap = self.steering_cap(desired_angle, angle);
+        let desired = cfg.cruise_speed_mps.min(curve_cap).min(end_cap).min(steer_cap);
         let sc = self.speed.step(cfg, desired, speed_mps, dt, self.ugv.max_speed_mps, self.ugv.max_accel_mps2);
         Ok((angle, sc.target_mps, sc.brake))
+    }
+
+    /// The speed cap that keeps the lateral error the steering's lag causes within
+    /// `steering_lag_error_m`: slewing a gap `Δ` (road wheel, rad) takes `t(Δ)` within the
+    /// steering's rate and acceleration limits, during which the curvature error falls from
+    /// `Δ / L` to 0 and the vehicle drifts about `Δ d² / (3 L)` sideways over the distance `d`
+    /// it covers, so `d ≤ √(3 L e / Δ)` and `v ≤ d / t(Δ)` (never below
+    /// `min_steering_speed_mps`).
+    fn steering_cap(&self, desired: f64, angle: f64) -> f64 {
+        let cfg = &self.config;
+        let max = self.ugv.max_road_wheel_angle_deg.to_radians();
+        let gap = (desired.clamp(-max, max) - angle).abs();
+        let a = self.ugv.max_steering_accel_dps2.to_radians();
+        let r = self.ugv.max_steering_rate_dps.to_radians();
+        if gap <= 1e-6 || a <= 0.0 || r <= 0.0 {
+            return f64::INFINITY;
+        }
+        let t = if gap <= r * r / a { 2.0 * (gap / a).sqrt() } else { gap / r + r / a };
+        let d = (3.0 * self.ugv.wheelbase_m * cfg.steering_lag_error_m / gap).sqrt();
+        (d / t).max(cfg.min_steering_speed_mps)
     }
 
     /// A stop: steering held (its rate brought to rest within limits), speed 0.

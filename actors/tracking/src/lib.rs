@@ -1,8 +1,11 @@
 //! The tracking controller: follows the planner's path within the cart's actuator limits.
 //!
 //! Pure pursuit with a speed-dependent lookahead chooses the road-wheel angle; a speed
-//! setpoint is shaped from the cruise speed, the curvature ahead and the distance to the
-//! goal, then corrected by a PID on the measured speed. The drive-by-wire envelope runs the
+//! setpoint is shaped from the cruise speed, the curvature ahead, the distance to the goal
+//! and the steering's lag (the GEM e6's steering slews at 10°/s²: after a replan that turns
+//! the other way it needs seconds to get there, and the speed is held down so that the
+//! vehicle does not drift off the path meanwhile), then corrected by a PID on the measured
+//! speed. The drive-by-wire envelope runs the
 //! pedal loop on that setpoint (it owns accelerator and brake pedals); this controller only
 //! adds an explicit brake request when the vehicle is faster than the shaped speed (downhill,
 //! a late slowdown) and a holding brake at standstill. Steering is rate- and

@@ -134,3 +134,71 @@ fn non_finite_inputs_brake_and_off_path_stops() {
     assert_eq!((none.target_speed_mps, none.brake), (0.0, cfg.hold_brake));
     assert_eq!(c.step(0.5, Pose2::new(0.0, 0.0, 0.0), 0.0, None), none, "same time, same command");
 }
+
+/// A plan from `(x0, 0)` heading east that turns right at once on a radius `r` arc for 90°,
+/// then runs straight south; poses every ~0.5 m, and the same path sampled every 5 cm for
+/// measuring the offset.
+fn right_turn(seq: u64, x0: f64, r: f64) -> (Plan, Vec<Point2>) {
+    let point = |s: f64| {
+        let quarter = r * std::f64::consts::FRAC_PI_2;
+        if s <= quarter {
+            let th = s / r;
+            Pose2::new(x0 + r * th.sin(), -r * (1.0 - th.cos()), -th)
+        } else {
+            Pose2::new(x0 + r, -r - (s - quarter), -std::f64::consts::FRAC_PI_2)
+        }
+    };
+    let length = r * std::f64::consts::FRAC_PI_2 + 30.0;
+    let poses: Vec<Pose2> = (0..=(length / 0.5) as usize).map(|k| point(k as f64 * 0.5)).collect();
+    let dense = (0..=(length / 0.05) as usize).map(|k| point(k as f64 * 0.05).position()).collect();
+    let goal = poses.last().unwrap().position();
+    (Plan { seq, stamp_us: 0, goal, status: PlanStatus::ReachesGoal, poses }, dense)
+}
+
+/// Drive 20 m of straight path at cruise, then hand over a plan that turns right at once:
+/// the lowest target speed and the largest offset from the new path during the turn.
+fn turn_after_straight(cfg: &TrackingConfig) -> (f64, f64) {
+    let ugv = UgvParams::default();
+    let mut c = TrackingController::new(cfg.clone(), &ugv);
+    let first = straight(1, 40.0);
+    let mut cart = Cart { pose: Pose2::new(0.0, 0.0, 0.0), speed: 0.0 };
+    let dt = 0.05;
+    let mut k = 0;
+    while cart.pose.x < 20.0 {
+        let cmd = c.step(k as f64 * dt, cart.pose, cart.speed, Some(&first));
+        cart.advance(&cmd, &ugv, dt);
+        k += 1;
+    }
+    assert!(cart.speed > 1.9, "at cruise before the turn: {}", cart.speed);
+    let (turn, dense) = right_turn(2, cart.pose.x, 5.0);
+    let (mut slowest, mut worst): (f64, f64) = (f64::INFINITY, 0.0);
+    for _ in 0..400 {
+        let cmd = c.step(k as f64 * dt, cart.pose, cart.speed, Some(&turn));
+        cart.advance(&cmd, &ugv, dt);
+        k += 1;
+        slowest = slowest.min(cmd.target_speed_mps);
+        let offset = dense.iter().map(|p| p.distance(cart.pose.position())).fold(f64::INFINITY, f64::min);
+        worst = worst.max(offset);
+    }
+    (slowest, worst)
+}
+
+#[test]
+fn slows_while_the_steering_slews_and_drifts_less_for_it() {
+    let cfg = TrackingConfig::default();
+    let ugv = UgvParams::default();
+    let (slowest, drift) = turn_after_straight(&cfg);
+    // Without the cap (an allowance no slew can exceed) the cart enters the turn at the
+    // curve's lateral-acceleration speed.
+    let uncapped = TrackingConfig { steering_lag_error_m: 1e6, ..cfg.clone() };
+    let (slowest_uncapped, drift_uncapped) = turn_after_straight(&uncapped);
+    println!("capped: slowest {slowest:.2} m/s, drift {drift:.2} m; uncapped: {slowest_uncapped:.2} m/s, {drift_uncapped:.2} m");
+    // The 5 m arc needs about 26° of road wheel from straight: 3 s of slew at 10°/s².
+    let gap = (ugv.wheelbase_m / 5.0).atan();
+    let a = ugv.max_steering_accel_dps2.to_radians();
+    let cap = (3.0 * ugv.wheelbase_m * cfg.steering_lag_error_m / gap).sqrt() / (2.0 * (gap / a).sqrt());
+    assert!(slowest <= cap + 0.05, "slowed to the steering's pace: {slowest} vs {cap}");
+    assert!(slowest >= cfg.min_steering_speed_mps - 1e-9, "never below the floor: {slowest}");
+    assert!(slowest_uncapped > 1.0, "{slowest_uncapped}");
+    assert!(drift < 0.75 * drift_uncapped, "drift {drift} vs {drift_uncapped} uncapped");
+}
