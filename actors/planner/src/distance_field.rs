@@ -181,21 +181,28 @@ impl DistanceField {
         (u != UNREACHABLE).then(|| f64::from(u) * g.resolution_m * f as f64 / f64::from(SIDE_UNITS))
     }
 
-    /// Distance from the cell holding ENU point `p` to the goal, metres. (Multiplications
-    /// only: the planner asks this for every successor it generates.)
+    /// Distance from the cell holding ENU point `p` to the goal, metres.
     pub fn metres_at(&self, p: Point2) -> Option<f64> {
         let g = self.geometry?;
-        let inv = 1.0 / g.resolution_m;
-        let (fx, fy) = ((p.x - g.origin.x) * inv, (p.y - g.origin.y) * inv);
-        if !(fx >= 0.0 && fy >= 0.0 && fx < f64::from(g.width) && fy < f64::from(g.height)) {
-            return None;
-        }
-        // The padded border absorbs a rounding of fx / factor up to the next field cell.
-        let inv_f = 1.0 / f64::from(self.factor);
-        let (cx, cy) = ((fx * inv_f) as usize, (fy * inv_f) as usize);
-        let u = self.units[(cy + 1) * (self.dims.0 + 2) + cx + 1];
+        let u = self.units[padded_cell(&g, self.factor, self.dims.0 + 2, p)?];
         (u != UNREACHABLE).then(|| f64::from(u) * g.resolution_m * f64::from(self.factor) / f64::from(SIDE_UNITS))
     }
+}
+
+/// The cell holding ENU point `p` of a field over window `g` coarsened by `factor` and
+/// padded by one wall cell on each side (`padded_width` is the field's width plus two);
+/// `None` off the window. Multiplications only: planners ask this for every successor they
+/// generate. A rounding of `fx / factor` up to the next field cell lands on the padding, a
+/// wall.
+pub(crate) fn padded_cell(g: &GridGeometry, factor: u32, padded_width: usize, p: Point2) -> Option<usize> {
+    let inv = 1.0 / g.resolution_m;
+    let (fx, fy) = ((p.x - g.origin.x) * inv, (p.y - g.origin.y) * inv);
+    if !(fx >= 0.0 && fy >= 0.0 && fx < f64::from(g.width) && fy < f64::from(g.height)) {
+        return None;
+    }
+    let inv_f = 1.0 / f64::from(factor);
+    let (cx, cy) = ((fx * inv_f) as usize, (fy * inv_f) as usize);
+    Some((cy + 1) * padded_width + cx + 1)
 }
 
 /// Compute the distance field from `goal` over `view` into `field` (buffers reused). See

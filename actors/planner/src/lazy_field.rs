@@ -21,6 +21,7 @@
 use glide_messages::geometry::Point2;
 use glide_messages::grid::{CellState, GridGeometry, GridView};
 
+use crate::distance_field::padded_cell;
 #[cfg(doc)]
 use crate::DistanceField;
 use crate::{DIAGONAL_UNITS, SIDE_UNITS, UNREACHABLE};
@@ -156,19 +157,7 @@ impl LazyField {
     /// Distance from the cell holding ENU point `p` to the goal, metres, as
     /// [`DistanceField::metres_at`] (the same cell arithmetic, so the same value).
     pub fn metres_at(&mut self, view: &GridView<'_>, p: Point2) -> Option<f64> {
-        let g = self.geometry?;
-        let inv = 1.0 / g.resolution_m;
-        let (fx, fy) = ((p.x - g.origin.x) * inv, (p.y - g.origin.y) * inv);
-        if !(fx >= 0.0 && fy >= 0.0 && fx < f64::from(g.width) && fy < f64::from(g.height)) {
-            return None;
-        }
-        let inv_f = 1.0 / f64::from(self.factor);
-        let (cx, cy) = ((fx * inv_f) as usize, (fy * inv_f) as usize);
-        // (cx, cy) may round up onto the padding border, which is a wall, as in the full field.
-        let i = (cy + 1) * self.pw + cx + 1;
-        if i >= self.cells.len() {
-            return None;
-        }
+        let i = self.index_at(p)?;
         let u = self.query(view, i);
         self.to_metres(u)
     }
@@ -176,16 +165,7 @@ impl LazyField {
     /// The padded field cell of ENU point `p`, by [`DistanceField::metres_at`]'s cell
     /// arithmetic; `None` off the grid.
     fn index_at(&self, p: Point2) -> Option<usize> {
-        let g = self.geometry?;
-        let inv = 1.0 / g.resolution_m;
-        let (fx, fy) = ((p.x - g.origin.x) * inv, (p.y - g.origin.y) * inv);
-        if !(fx >= 0.0 && fy >= 0.0 && fx < f64::from(g.width) && fy < f64::from(g.height)) {
-            return None;
-        }
-        let inv_f = 1.0 / f64::from(self.factor);
-        let (cx, cy) = ((fx * inv_f) as usize, (fy * inv_f) as usize);
-        // (cx, cy) may round up onto the padding border, which is a wall, as in the full field.
-        let i = (cy + 1) * self.pw + cx + 1;
+        let i = padded_cell(&self.geometry?, self.factor, self.pw, p)?;
         (i < self.cells.len()).then_some(i)
     }
 
