@@ -33,6 +33,10 @@ pub struct PlannerConfig {
     pub field_downsample: u32,
     /// Allow reverse primitives (off by default: the paper drives forward only).
     pub allow_reverse: bool,
+    /// Road-wheel angle kept in reserve: arcs are planned for the body centre at
+    /// `max_road_wheel_angle_deg` minus this, degrees, so the tracker has steering left to
+    /// catch up with a path it lags behind (0 plans at full lock).
+    pub steering_reserve_deg: f64,
     /// Travel time of a reverse motion relative to the same motion forward at the reverse
     /// speed limit.
     pub reverse_cost_factor: f64,
@@ -71,6 +75,7 @@ impl Default for PlannerConfig {
             heuristic: HeuristicKind::Combined,
             field_downsample: 2,
             allow_reverse: false,
+            steering_reserve_deg: 3.0,
             reverse_cost_factor: 2.0,
             turn_cost_factor: 1.05,
             goal_tolerance_m: 1.0,
@@ -89,6 +94,7 @@ impl Validate for PlannerConfig {
         v.range("heading_bins", f64::from(self.heading_bins), 16.0, 360.0);
         v.range("lambda", self.lambda, 0.0, 100.0);
         v.range("field_downsample", f64::from(self.field_downsample), 1.0, 8.0);
+        v.range("steering_reserve_deg", self.steering_reserve_deg, 0.0, 20.0);
         v.range("reverse_cost_factor", self.reverse_cost_factor, 1.0, 100.0);
         v.range("turn_cost_factor", self.turn_cost_factor, 1.0, 10.0);
         v.range("goal_tolerance_m", self.goal_tolerance_m, 0.05, 20.0);

@@ -3,9 +3,10 @@
 //! Headings are kept exactly on bins; positions are continuous (a hybrid-A* lattice, as in
 //! Nav2's Smac Hybrid planner): each node stores the pose it was reached at, and nodes are
 //! told apart by (cell, heading bin). Primitives are a straight and a left and a right arc
-//! at the minimum turning radius, each turning by `k` bins, with `k` the least number that
-//! makes the arc at least a cell diagonal long (so every primitive leaves its cell: 1 bin at
-//! 16 bins, 2 bins at 72 with the GEM e6's 4.19 m radius and 0.5 m cells). The straight has
+//! at the body centre's minimum turning radius (full lock less `steering_reserve_deg`),
+//! each turning by `k` bins, with `k` the least number that makes the arc at least a cell
+//! diagonal long (so every primitive leaves its cell: 1 bin at 16 bins, 2 bins at 72 with
+//! the GEM e6's 4.36 m radius and 0.5 m cells). The straight has
 //! the arc's length, so every primitive costs about the same time. Reverse copies of the
 //! three are added when allowed.
 //!
@@ -115,7 +116,9 @@ impl Lattice {
     /// radius and speeds, and cells of `resolution_m`.
     pub fn new(config: &PlannerConfig, ugv: &UgvParams, resolution_m: f64) -> Self {
         let bins = config.heading_bins.clamp(1, u32::from(u16::MAX)) as u16;
-        let radius = ugv.min_turning_radius_m();
+        // The poses are the body centre's: its radius, at full lock less the reserve.
+        let lock_deg = (ugv.max_road_wheel_angle_deg - config.steering_reserve_deg).max(1.0);
+        let radius = ugv.centre_turning_radius_m(lock_deg);
         let bin_rad = TAU / f64::from(bins);
         let k = ((2f64.sqrt() * resolution_m) / (radius * bin_rad)).ceil().max(1.0) as u16;
         let dtheta = f64::from(k) * bin_rad;
@@ -318,6 +321,19 @@ pub fn wrap(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn arcs_are_the_body_centres_with_the_steering_reserve() {
+        let ugv = UgvParams::default();
+        let at_lock = Lattice::new(&PlannerConfig { steering_reserve_deg: 0.0, ..Default::default() }, &ugv, 0.5);
+        // GEM e6: rear axle 4.19 m at 30°, the body centre half a wheelbase ahead 4.36 m.
+        assert!((ugv.min_turning_radius_m() - 4.19).abs() < 0.01);
+        assert!((at_lock.turning_radius_m() - 4.36).abs() < 0.01, "{}", at_lock.turning_radius_m());
+        let reserved = Lattice::new(&PlannerConfig::default(), &ugv, 0.5);
+        let want = ugv.centre_turning_radius_m(ugv.max_road_wheel_angle_deg - 3.0);
+        assert!((reserved.turning_radius_m() - want).abs() < 1e-12);
+        assert!(reserved.turning_radius_m() > at_lock.turning_radius_m());
+    }
 
     #[test]
     fn arcs_turn_whole_bins_at_the_turning_radius() {

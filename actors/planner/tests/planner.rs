@@ -35,8 +35,10 @@ fn planner(bins: u32, heuristic: HeuristicKind) -> Planner {
     Planner::new(PlannerConfig { heading_bins: bins, heuristic, ..Default::default() }, &UgvParams::default())
 }
 
+/// The body centre's full-lock radius: what a drivable path of centre poses must respect.
 fn radius() -> f64 {
-    UgvParams::default().min_turning_radius_m()
+    let p = UgvParams::default();
+    p.centre_turning_radius_m(p.max_road_wheel_angle_deg)
 }
 
 #[test]

@@ -57,6 +57,16 @@ impl UgvParams {
     pub fn min_turning_radius_m(&self) -> f64 {
         self.wheelbase_m / self.max_road_wheel_angle_deg.to_radians().tan()
     }
+
+    /// Turning radius of the body centre (half a wheelbase ahead of the rear axle) with the
+    /// road wheels at `road_wheel_angle_deg`, metres: √(R² + (wheelbase/2)²), R the rear
+    /// axle's radius. At full lock it is larger than [`Self::min_turning_radius_m`] (GEM e6:
+    /// 4.36 m against 4.19 m): a path for the body centre drawn at the rear axle's radius
+    /// asks for more than full lock.
+    pub fn centre_turning_radius_m(&self, road_wheel_angle_deg: f64) -> f64 {
+        let rear = self.wheelbase_m / road_wheel_angle_deg.to_radians().tan();
+        rear.hypot(self.wheelbase_m / 2.0)
+    }
 }
 
 impl Validate for UgvParams {
