@@ -245,7 +245,8 @@ pub(crate) fn children(
             p.mapping.send(MappingMsg::Obstacle(report));
         }
         if step.replan {
-            tracing::info!("recovery done; the planner replans on the changed map");
+            tracing::info!("recovery done; the planner replans from here");
+            p.planner.send(PlannerMsg::Replan);
         }
     });
     children.push(glide_recovery::actor::child(

@@ -37,6 +37,8 @@ pub enum PlannerMsg {
     Pose(Pose2),
     /// The victim to drive to next (from ordering); `None` when there is none.
     Target(Option<Point2>),
+    /// Plan again now (recovery is done and the vehicle stands elsewhere).
+    Replan,
     /// The planner's child process ended (sent by its watcher when isolated): fails this
     /// incarnation, so the supervisor restarts it with a fresh process.
     Exited(ExitReport),
@@ -147,6 +149,7 @@ impl Actor for PlannerActor {
             PlannerMsg::Map(update) => PlannerInput::Map(update),
             PlannerMsg::Pose(p) => PlannerInput::Pose(p),
             PlannerMsg::Target(t) => PlannerInput::Target(t),
+            PlannerMsg::Replan => PlannerInput::Replan,
             PlannerMsg::Exited(report) => match &state.engine {
                 Engine::Isolated(client) => return Err(failure(client, &report.to_string())),
                 Engine::Local(_) => {

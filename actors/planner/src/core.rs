@@ -20,6 +20,8 @@ pub enum PlannerInput {
     Pose(Pose2),
     /// The victim to drive to next; `None` when there is none.
     Target(Option<Point2>),
+    /// Recovery is done: plan again from where the vehicle now stands.
+    Replan,
 }
 
 /// The latest window, pose and target, and the plan they led to.
@@ -75,6 +77,7 @@ impl PlannerCore {
                 self.target = t;
                 changed.then(|| self.rule.on_victim_added())
             }
+            PlannerInput::Replan => self.target.map(|_| ReplanReason::Recovery),
         };
         reason.and_then(|r| self.replan(r, seq, stamp_us))
     }
@@ -115,6 +118,8 @@ impl LatestInputs {
             PlannerInput::Map(g) => self.grid = Some(g.clone()),
             PlannerInput::Pose(p) => self.pose = Some(*p),
             PlannerInput::Target(t) => self.target = Some(*t),
+            // A one-off request, not state to resume from.
+            PlannerInput::Replan => {}
         }
     }
 
@@ -172,5 +177,19 @@ mod tests {
         assert_eq!(replayed.len(), 1);
         assert_eq!(replayed[0].poses, plans[0].poses);
         assert!(replayed[0].seq > plans[0].seq, "numbers keep rising across restarts");
+    }
+
+    #[test]
+    fn recovery_asks_for_a_plan_only_when_there_is_somewhere_to_go() {
+        let mut core = PlannerCore::new(PlannerConfig::default(), &UgvParams::default());
+        assert_eq!(core.on(PlannerInput::Map(window()), 1, 0), None);
+        assert_eq!(core.on(PlannerInput::Pose(Pose2::default()), 2, 0), None);
+        assert_eq!(core.on(PlannerInput::Replan, 3, 0), None, "no target: nothing to plan");
+        assert!(core.on(PlannerInput::Target(Some(Point2::new(20.0, 0.0))), 4, 0).is_some());
+        let again = core.on(PlannerInput::Replan, 5, 0).expect("a forced replan");
+        assert_eq!((again.seq, again.status), (5, PlanStatus::ReachesGoal));
+        let mut latest = LatestInputs::default();
+        latest.record(&PlannerInput::Replan);
+        assert!(latest.replay().is_empty(), "a one-off request is not replayed");
     }
 }

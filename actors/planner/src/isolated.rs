@@ -54,6 +54,8 @@ pub enum WireInput<'a> {
     Pose(Pose2),
     /// A target.
     Target(Option<Point2>),
+    /// A replan after recovery.
+    Replan,
 }
 
 fn as_bytes<S: serde::Serializer>(cells: &&[u8], s: S) -> Result<S::Ok, S::Error> {
@@ -67,6 +69,7 @@ impl<'a> WireInput<'a> {
             PlannerInput::Map(g) => WireInput::Map { geometry: g.geometry, cells: &g.cells, change: g.change },
             PlannerInput::Pose(p) => WireInput::Pose(*p),
             PlannerInput::Target(t) => WireInput::Target(*t),
+            PlannerInput::Replan => WireInput::Replan,
         }
     }
 
@@ -86,6 +89,7 @@ impl<'a> WireInput<'a> {
             }
             WireInput::Pose(p) => PlannerInput::Pose(p),
             WireInput::Target(t) => PlannerInput::Target(t),
+            WireInput::Replan => PlannerInput::Replan,
         })
     }
 }

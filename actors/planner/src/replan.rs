@@ -23,6 +23,8 @@ pub enum ReplanReason {
     OffPath,
     /// The plan ends at a proxy goal and little of it remains.
     ProxyNearlyReached,
+    /// Recovery moved the vehicle (backed off, blocked cells added) and asks for a new plan.
+    Recovery,
 }
 
 /// The replan rule, with its thresholds from [`PlannerConfig`].
