@@ -179,9 +179,12 @@ fn a_process_isolated_planner_is_sigkilled_restarted_and_plans_the_rest() {
 
 /// Not in the default run: with the paper's myopic 10 m window the real-time mission is the
 /// Local baseline's situation, and like Local in the lock-step ablation (collisions in some
-/// trials) it touched the wall in 2 of 5 runs here after its third no-path recovery. The
-/// no-path recovery itself is tested deterministically (actors/recovery/tests/no_path.rs and
-/// the lock-step mission). Run with `cargo test -p glide --test live_sim -- --ignored`.
+/// trials) it touched the wall in 2 of 5 runs on 2026-12-12 after its third no-path recovery.
+/// On 2026-12-15, after the steering-lag speed cap, the body-centre arcs and the replan at
+/// recovery's end, it passed 4 runs of 5 (the one touch was before the replan fix): better,
+/// not yet proven on a loaded 2-core machine in real time. The no-path recovery itself is
+/// tested deterministically (actors/recovery/tests/no_path.rs and the lock-step mission).
+/// Run with `cargo test -p glide --test live_sim -- --ignored`.
 #[test]
 #[ignore = "real-time myopic mission: touches the wall in some runs, like the Local baseline"]
 fn with_the_papers_10_m_lidar_the_no_path_recovery_gets_it_out() {
