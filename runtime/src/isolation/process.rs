@@ -8,9 +8,10 @@ use std::time::Duration;
 
 use tokio::sync::oneshot;
 
-use super::config::{CHILD_NAME_ENV, CHILD_PREFIX_ENV, CHILD_SUBCOMMAND};
+use super::config::{CHILD_NAME_ENV, CHILD_PREFIX_ENV};
 
-/// What to execute for a child: by default this very binary with the hidden subcommand.
+/// What to execute for a child (the `glide` binary builds `glide __isolated-child --child
+/// NAME --config FILE` for its own actors).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ChildCommand {
     /// The executable.
@@ -19,17 +20,6 @@ pub struct ChildCommand {
     pub args: Vec<OsString>,
     /// Extra environment (the child's name and prefix are always added).
     pub env: Vec<(OsString, OsString)>,
-}
-
-impl ChildCommand {
-    /// `current_exe() __isolated-child --child NAME`: the same `glide` binary, hosting `name`.
-    pub fn glide_subcommand(name: &str) -> std::io::Result<Self> {
-        Ok(Self {
-            program: std::env::current_exe()?,
-            args: vec![CHILD_SUBCOMMAND.into(), "--child".into(), name.into()],
-            env: Vec::new(),
-        })
-    }
 }
 
 /// How a child process ended.
