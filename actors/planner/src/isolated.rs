@@ -77,6 +77,11 @@ impl<'a> WireInput<'a> {
     pub fn into_input(self) -> Result<PlannerInput, String> {
         Ok(match self {
             WireInput::Map { geometry, cells, change } => {
+                let g = geometry;
+                let sized = crate::planner::RESOLUTION_RANGE_M.contains(&g.resolution_m);
+                if !(sized && g.origin.is_finite()) || g.width == 0 || g.height == 0 {
+                    return Err(format!("window geometry {g:?} is not a grid the planner takes"));
+                }
                 if cells.len() != geometry.len() {
                     return Err(format!(
                         "window of {}x{} cells carries {} bytes",
@@ -162,5 +167,10 @@ mod tests {
         let short = Request { seq: 1, stamp_us: 0, input: WireInput::Map { geometry: g, cells: &[0; 3], change } };
         let err = host.handle(&postcard::to_stdvec(&short).unwrap()).unwrap_err();
         assert!(err.contains("carries 3 bytes"), "{err}");
+        let flat = GridGeometry { resolution_m: 0.0, ..g };
+        let cells = [0u8; 100];
+        let bad = Request { seq: 1, stamp_us: 0, input: WireInput::Map { geometry: flat, cells: &cells, change } };
+        let err = host.handle(&postcard::to_stdvec(&bad).unwrap()).unwrap_err();
+        assert!(err.contains("is not a grid the planner takes"), "{err}");
     }
 }

@@ -14,6 +14,9 @@ use crate::{proxy_goal, FieldBound, GoalKind, Heuristic, HeuristicKind, LazyFiel
 
 const NONE: u32 = u32::MAX;
 
+/// Cell sizes the planner accepts, metres; another grid is `NoPath`.
+pub(crate) const RESOLUTION_RANGE_M: std::ops::RangeInclusive<f64> = 0.01..=100.0;
+
 /// What one search did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SearchStats {
@@ -166,6 +169,11 @@ impl Planner {
         let mut result = SearchResult { found: false, goal, cost_s: 0.0, stats: SearchStats::default() };
         let g = view.geometry;
         if !(start.is_finite() && goal.is_finite()) || view.cells.len() != g.len() || g.is_empty() {
+            return result;
+        }
+        // Primitives are sampled at half a cell: a grid far outside what mapping makes
+        // (its resolution_m is validated to 0.05 ..= 10 m) would build a giant lattice.
+        if !(RESOLUTION_RANGE_M.contains(&g.resolution_m) && g.origin.is_finite()) {
             return result;
         }
         if (self.lattice.resolution_m() - g.resolution_m).abs() > 1e-9 {

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use common::Grid;
 use glide_messages::geometry::{Point2, Pose2};
-use glide_messages::grid::{CellState, GridView};
+use glide_messages::grid::{CellState, GridGeometry, GridView};
 use glide_messages::local::PlanStatus;
 use glide_planner::lattice::wrap;
 use glide_planner::{proxy_goal, GoalKind, HeuristicKind, Planner, PlannerConfig};
@@ -88,6 +88,14 @@ fn no_path_is_reported_not_panicked() {
     }
     let mut p = planner(16, HeuristicKind::Combined);
     let (plan, _) = p.plan_to_victim(&grid.view(), Pose2::new(f64::NAN, 0.0, 0.0), Point2::new(25.0, 0.0), 1, 0);
+    assert_eq!(plan.status, PlanStatus::NoPath);
+    // A grid no mapping makes (found by the isolated_planner fuzz target: a microscopic cell
+    // size asked for a lattice of 10^300 samples) is no path, not an allocation failure.
+    let cells = [0u8; 100];
+    let origin = Point2::new(0.0, 0.0);
+    let tiny =
+        GridView { geometry: GridGeometry { origin, resolution_m: 1e-300, width: 10, height: 10 }, cells: &cells };
+    let (plan, _) = p.plan_to_victim(&tiny, Pose2::new(0.0, 0.0, 0.0), Point2::new(0.0, 0.0), 1, 0);
     assert_eq!(plan.status, PlanStatus::NoPath);
 }
 
