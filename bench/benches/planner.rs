@@ -176,7 +176,7 @@ fn pf_search(
         (g.index(cx, cy) as u64) * bins + u64::from(bin)
     };
     let combined = cfg.heuristic == HeuristicKind::Combined;
-    let h = Heuristic::new(cfg.heuristic, cfg.lambda, ugv.max_speed_mps, GOAL, cfg.goal_tolerance_m, None);
+    let h = Heuristic::new(cfg.lambda, ugv.max_speed_mps, GOAL, cfg.goal_tolerance_m);
     let micros = |s: f64| (s * 1e6).round() as u64;
     let mut estimate = |x: f64, y: f64, bin: u16| {
         let heading = lattice.heading_of(bin);

@@ -203,7 +203,7 @@ impl Planner {
         }
         let tol = self.config.goal_tolerance_m;
         // The planner reads its lazily grown field itself (`Heuristic::with_field`).
-        let h = Heuristic::new(self.config.heuristic, self.config.lambda, self.ugv.max_speed_mps, goal, tol, None);
+        let h = Heuristic::new(self.config.lambda, self.ugv.max_speed_mps, goal, tol);
         let region = GoalRegion { point: goal, tolerance_m: tol };
         let bins = self.lattice.bins() as usize;
         self.index.reset(g.len(), bins);
@@ -426,7 +426,7 @@ impl Planner {
 
 /// The open-list key of `node` at `heading` given what the field knows of its cell; `None`
 /// when the field says the goal cannot be reached from it.
-fn keyed(h: &Heuristic<'_>, node: Node, heading: f64, bounded: FieldBound) -> Option<u64> {
+fn keyed(h: &Heuristic, node: Node, heading: f64, bounded: FieldBound) -> Option<u64> {
     let m = match bounded {
         FieldBound::Exact(m) => m,
         FieldBound::AtLeast(m) => Some(m),
