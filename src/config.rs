@@ -33,8 +33,12 @@ pub(crate) struct VehicleSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct VehicleConfig {
-    /// Shared by the whole fleet.
-    #[serde(default)]
+    /// The fleet file this vehicle belongs to (`fleet = "fleet.toml"`, relative to this
+    /// file; every vehicle of the fleet names the same one). Without it, the default fleet.
+    #[serde(rename = "fleet", default)]
+    pub(crate) fleet_file: Option<PathBuf>,
+    /// The fleet, as loaded from `fleet_file`.
+    #[serde(skip)]
     pub(crate) fleet: FleetConfig,
     /// Which vehicle this is.
     pub(crate) vehicle: VehicleSection,
@@ -77,7 +81,7 @@ pub(crate) struct VehicleConfig {
     pub(crate) shm: ShmConfig,
     /// `--simulate` only: the live simulated world (ignored on real hardware).
     #[serde(default)]
-    pub(crate) live: crate::live::LiveConfig,
+    pub(crate) live: glide_sim_live::LiveConfig,
     /// The channel to process-isolated actors (`isolation = "process"`).
     #[serde(default)]
     pub(crate) isolation: IsolationConfig,
@@ -92,7 +96,7 @@ pub(crate) const ISOLATABLE: &[&str] = &[glide_planner::isolated::CHILD_NAME];
 impl VehicleConfig {
     /// Load and validate `path`.
     pub(crate) fn load(path: &Path) -> Result<Self, ConfigError> {
-        let mut cfg: Self = config::load_toml(path)?;
+        let mut cfg: Self = config::load_toml_then(path, Self::with_fleet(path))?;
         cfg.source = Some(std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()));
         Ok(cfg)
     }
@@ -114,17 +118,27 @@ impl VehicleConfig {
     /// Parse from a string, for tests.
     #[cfg(test)]
     pub(crate) fn parse(src: &str) -> Result<Self, ConfigError> {
-        config::parse_toml(Path::new("test.toml"), src)
+        let path = Path::new("test.toml");
+        config::parse_toml_then(path, src, Self::with_fleet(path))
+    }
+
+    /// Load the fleet file the vehicle file at `path` names (before the whole is validated:
+    /// the vehicle must be one of the fleet's).
+    fn with_fleet(path: &Path) -> impl FnOnce(&mut Self) -> Result<(), ConfigError> + '_ {
+        move |cfg| {
+            cfg.fleet = FleetConfig::load_named(path, cfg.fleet_file.as_deref())?;
+            Ok(())
+        }
     }
 }
 
 impl Validate for VehicleConfig {
     fn validate(&self, v: &mut Validator) {
-        v.section("fleet", &self.fleet);
+        // The fleet file was validated when it was loaded.
         v.check(
             "vehicle.name",
             self.fleet.vehicle(&self.vehicle.name).is_some(),
-            format!("`{}` is not one of fleet.vehicles", self.vehicle.name),
+            format!("`{}` is not one of the fleet's vehicles", self.vehicle.name),
         );
         v.section("ugv", &self.ugv);
         v.section("supervisor", &self.supervisor);
@@ -208,7 +222,7 @@ mod tests {
         assert_eq!(cfg.recovery, RecoveryConfig::default());
         assert_eq!(cfg.drive_by_wire, DriveByWireConfig::default());
         assert_eq!(cfg.shm, ShmConfig::default());
-        assert_eq!(cfg.live, crate::live::LiveConfig::default());
+        assert_eq!(cfg.live, glide_sim_live::LiveConfig::default());
         assert_eq!(cfg.isolation, IsolationConfig::default());
     }
 
@@ -224,7 +238,7 @@ mod tests {
             assert_eq!(cfg.autopilot, expected, "{file}");
             let shm = ShmConfig { prefix: format!("glide/glide/{}", cfg.vehicle.name), ..ShmConfig::default() };
             assert_eq!(cfg.shm, shm, "{file}");
-            assert_eq!(cfg.live.start, crate::live::LiveConfig::default().start);
+            assert_eq!(cfg.live.start, glide_sim_live::LiveConfig::default().start);
         }
     }
 

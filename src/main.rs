@@ -6,15 +6,12 @@
 
 #![warn(missing_docs, unreachable_pub)]
 
-mod clearance;
 mod cli;
 mod config;
-mod dbw;
-mod grid_out;
+#[cfg(test)]
+mod conformance;
 mod inbox;
 mod isolation;
-mod live;
-mod peer;
 mod png;
 mod tree;
 mod uav;

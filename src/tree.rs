@@ -2,9 +2,8 @@
 //! state is. Built from the vehicle's config; `glide run` starts the result.
 //!
 //! Every tree starts with the heartbeat, so the fleet knows the vehicle is alive from the
-//! first second. Actors of later issues are added to the role's list here, after the
-//! heartbeat and the hardware adapters they depend on (children start in order and stop in
-//! reverse).
+//! first second; then the hardware adapters, then the actors that depend on them
+//! (children start in order and stop in reverse).
 
 use std::sync::Arc;
 
@@ -20,23 +19,27 @@ use crate::config::VehicleConfig;
 /// The children of `role`'s root supervisor, by name, in start order (config overrides in
 /// `[supervisor.children.<name>]` must name one of them).
 pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
+    use crate::uav::{STATE_CHILD, TASKS_CHILD};
+    use glide_sim_live::{px4, world};
+    const HEARTBEAT: &str = glide_heartbeat::shell::CHILD_NAME;
+    const AUTOPILOT: &str = glide_autopilot::supervision::CHILD_NAME;
     match role {
         // `world` runs only under --simulate (the simulated vehicle and its sensors).
         Role::Ugv => &[
-            "heartbeat",
-            "drive-by-wire",
-            "world",
-            "mapping",
-            "planner",
-            "ordering",
-            "scout_tasking",
-            "tracking",
-            "recovery",
-            "inbox",
+            HEARTBEAT,
+            glide_drive_by_wire::actor::CHILD_NAME,
+            world::CHILD_NAME,
+            glide_mapping::actor::CHILD_NAME,
+            glide_planner::actor::CHILD_NAME,
+            glide_ordering::actor::CHILD_NAME,
+            glide_scout_tasking::actor::CHILD_NAME,
+            glide_tracking::actor::CHILD_NAME,
+            glide_recovery::actor::CHILD_NAME,
+            crate::inbox::CHILD_NAME,
         ],
         // `px4-sim` runs only under --simulate (the simulated PX4 and airframe).
-        Role::UavSearch => &["heartbeat", "px4-sim", "autopilot", "state"],
-        Role::UavScout => &["heartbeat", "px4-sim", "autopilot", "state", "tasks"],
+        Role::UavSearch => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD],
+        Role::UavScout => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, TASKS_CHILD],
     }
 }
 
@@ -82,14 +85,12 @@ pub(crate) fn build(
     let mut ugv = None;
     let mut uav: Option<crate::uav::UavParts> = None;
     match role {
-        // Later issues: pose (GNSS/INS) and the LiDAR driver on real hardware.
         Role::Ugv => {
             let parts = crate::ugv::children(cfg, link.clone(), hardware, boot_epoch, board.clone())?;
             children.extend(parts.children);
             hooks.push(Arc::new(parts.brake_hold));
             ugv = Some((parts.peers, parts.progress));
         }
-        // Later issues: camera, detection, geolocation (search); the scout's camera.
         Role::UavSearch | Role::UavScout => {
             let mut parts = crate::uav::children(cfg, link.clone(), hardware, board.clone())?;
             children.append(&mut parts.children);

@@ -26,7 +26,12 @@ use std::time::Duration;
 const STATE_PERIOD: Duration = Duration::from_millis(100);
 
 use crate::config::VehicleConfig;
-use crate::peer::Peer;
+use glide_runtime::supervisor::Peer;
+
+/// The UAV's vehicle-state child (`uav-*/state`).
+pub(crate) const STATE_CHILD: &str = "state";
+/// The scout's task child (`uav-scout/tasks`).
+pub(crate) const TASKS_CHILD: &str = "tasks";
 
 /// The children of a UAV role after the heartbeat, with the role's safe state.
 pub(crate) struct UavParts {
@@ -58,7 +63,7 @@ pub(crate) fn children(
     let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?);
     let mut children = Vec::new();
     if hardware == Hardware::Simulated {
-        children.push(crate::live::px4_child(cfg));
+        children.push(glide_sim_live::px4_child(cfg.autopilot.connection.clone(), cfg.fleet.datum, cfg.live.start));
     }
     children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone()));
     children.push(state_child(handle, board));
@@ -73,7 +78,7 @@ pub(crate) fn children(
 /// autopilot (which flies them offboard). A restart resubscribes; tasks sent meanwhile are
 /// superseded by the next one (the UGV sends them at a fixed rate).
 fn tasks_child(link: SharedLink, vehicle: VehicleId, autopilot: Peer<AutopilotMsg>) -> ChildSpec {
-    ChildSpec::new("tasks", RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(TASKS_CHILD, RestartType::Permanent, move |_ctx| {
         Ok((TasksActor, (link.clone(), vehicle, autopilot.clone())))
     })
 }
@@ -123,7 +128,7 @@ impl Actor for TasksActor {
 /// now, velocity from successive positions, mode from the offboard phase). Nothing is
 /// written while the telemetry cannot answer (no link yet, too old to extrapolate).
 fn state_child(handle: AutopilotHandle, board: StateBoard) -> ChildSpec {
-    ChildSpec::new("state", RestartType::Permanent, move |_ctx| Ok((StateActor, (handle.clone(), board.clone()))))
+    ChildSpec::new(STATE_CHILD, RestartType::Permanent, move |_ctx| Ok((StateActor, (handle.clone(), board.clone()))))
 }
 
 struct StateActor;

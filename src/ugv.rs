@@ -1,51 +1,28 @@
-//! The UGV's children and how their outputs reach each other.
+//! The UGV's children and the live executor of its wiring.
 //!
-//! Data flow (each arrow a sink forwarding through the peer's stable handle):
-//!
-//! ```text
-//! mapping ──grid──▶ planner, ordering, the host's grid service (iceoryx2)
-//! ordering ──order──▶ planner (target), scout tasking (first and second victim)
-//! planner ──plan──▶ tracking, scout tasking
-//! planner ──plan status──▶ recovery (NoPath arms the no-path recovery)
-//! mapping ──window──▶ clearance ahead/behind at each pose ──▶ recovery (back-off cap)
-//! tracking ──command──▶ drive-by-wire (unless recovery overrides), recovery
-//! tracking ──arrival──▶ ordering (the victim is done), the mission alarm
-//! recovery ──override command──▶ drive-by-wire; blocking area ──▶ mapping
-//! fleet link (inbox) ──obstacle reports, observed areas──▶ mapping; victims ──▶ ordering
-//! pose (the live world under --simulate) ──▶ mapping, planner, ordering, tracking,
-//!                                            scout tasking, recovery, heartbeat
-//! ```
+//! The data flow itself is [`glide_roles::ugv::UgvWiring`]: every actor's output goes to
+//! [`UgvPeers::emit`], which routes it and delivers each input through the receiving
+//! actor's stable handle (buffered across that actor's restarts).
 
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant, SystemTime};
+use std::sync::{Arc, Mutex, OnceLock};
 
-use glide_drive_by_wire::actor::DbwMsg;
-use glide_drive_by_wire::actor::FirmwareMemory;
-use glide_mapping::actor::{GridUpdate, MappingMsg};
-use glide_messages::grid::GridView;
-use glide_messages::local::ControlCommand;
-use glide_messages::wire::{Meta, ObstacleClass, ObstacleReport};
-use glide_messages::{Pose2, VehicleId};
-use glide_ordering::actor::{OrderUpdate, OrderingMsg};
+use glide_drive_by_wire::actor::{self as dbw, DbwMsg, DbwPeerMsg, FirmwareMemory, SharedPacmod, UgvBrakeHold};
+use glide_mapping::actor::MappingMsg;
+use glide_mapping::grid_service::GridOut;
+use glide_messages::VehicleId;
+use glide_ordering::actor::OrderingMsg;
 use glide_planner::actor::PlannerMsg;
 use glide_recovery::actor::RecoveryMsg;
-use glide_recovery::RecoveryStep;
-use glide_runtime::config::{Role, UgvParams};
+use glide_roles::ugv::{Delivery, UgvOutput, UgvWiring};
+use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
-use glide_runtime::supervisor::{unix_us, AlarmBoard, ChildSpec, Hardware, LookupError, Registry, Severity};
+use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, LookupError, Peer, Registry, Severity};
 use glide_scout_tasking::actor::ScoutTaskingMsg;
-use glide_sim::vehicle::rear_axle_of;
 use glide_tracking::actor::TrackingMsg;
 use glide_tracking::Arrival;
 
 use crate::config::VehicleConfig;
-use crate::dbw::{self, DbwPeerMsg, SharedPacmod, UgvBrakeHold};
-use crate::peer::Peer;
-
-/// How long a recovery override command keeps tracking's commands from the actuator (a few
-/// tracking periods: recovery answers every tracking command while it is active).
-const OVERRIDE_HOLD: Duration = Duration::from_millis(300);
 
 /// Every UGV actor's handle, bound after the tree is built.
 #[derive(Clone)]
@@ -64,27 +41,46 @@ pub(crate) struct UgvPeers {
     pub(crate) tracking: Peer<TrackingMsg>,
     /// Recovery.
     pub(crate) recovery: Peer<RecoveryMsg>,
-    /// The latest planning window, for the recovery's clearance.
-    grid: Arc<Mutex<Option<GridUpdate>>>,
-    /// Body centre to either end, metres.
-    half_len_m: f64,
-    /// Vehicle limits and geometry (the rear axle's place).
-    ugv: UgvParams,
+    /// The role's wiring (its state: the latest window, the victim list).
+    wiring: Arc<Mutex<UgvWiring>>,
+    /// The host's grid service.
+    grid_out: Arc<GridOut>,
+    /// Victims reached.
+    progress: MissionProgress,
+    /// The fleet link.
+    link: SharedLink,
+    /// Sees the wiring's traffic (set once).
+    tap: Arc<OnceLock<DeliveryTap>>,
 }
 
+/// What a tap sees: every output the wiring routes and every input it delivers, in order.
+#[derive(Debug)]
+#[cfg_attr(not(test), allow(dead_code))]
+pub(crate) enum Tapped<'a> {
+    /// An output of a core or a source, before it is routed.
+    Output(&'a UgvOutput),
+    /// An input, before it is delivered.
+    Delivery(&'a Delivery),
+}
+
+/// Something that sees the wiring's traffic (see [`Tapped`]).
+pub(crate) type DeliveryTap = Arc<dyn Fn(Tapped<'_>) + Send + Sync>;
+
 impl UgvPeers {
-    fn new(ugv: &UgvParams) -> Self {
+    fn new(cfg: &VehicleConfig, progress: MissionProgress, link: SharedLink) -> Self {
         Self {
             dbw: Peer::named(dbw::CHILD_NAME),
-            mapping: Peer::named("mapping"),
-            planner: Peer::named("planner"),
-            ordering: Peer::named("ordering"),
-            scout: Peer::named("scout_tasking"),
-            tracking: Peer::named("tracking"),
-            recovery: Peer::named("recovery"),
-            grid: Arc::new(Mutex::new(None)),
-            half_len_m: ugv.length_m / 2.0,
-            ugv: ugv.clone(),
+            mapping: Peer::named(glide_mapping::actor::CHILD_NAME),
+            planner: Peer::named(glide_planner::actor::CHILD_NAME),
+            ordering: Peer::named(glide_ordering::actor::CHILD_NAME),
+            scout: Peer::named(glide_scout_tasking::actor::CHILD_NAME),
+            tracking: Peer::named(glide_tracking::actor::CHILD_NAME),
+            recovery: Peer::named(glide_recovery::actor::CHILD_NAME),
+            wiring: Arc::new(Mutex::new(UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery))),
+            grid_out: Arc::new(GridOut::open(&cfg.vehicle.name, &cfg.shm)),
+            progress,
+            link,
+            tap: Arc::default(),
         }
     }
 
@@ -99,22 +95,40 @@ impl UgvPeers {
         self.recovery.bind(registry)
     }
 
-    /// A new pose (body centre) and speed, to every actor that follows the vehicle: the
-    /// map, the planner, ordering and scout tasking work on the body centre; tracking (pure
-    /// pursuit steers the rear axle) and recovery (its blocking area is measured from the
-    /// rear axle) get the rear-axle pose, as in the lock-step mission.
-    pub(crate) fn pose(&self, pose: Pose2, speed_mps: f64) {
-        let rear = rear_axle_of(pose, &self.ugv);
-        self.mapping.send(MappingMsg::Pose(pose));
-        self.planner.send(PlannerMsg::Pose(pose));
-        self.ordering.send(OrderingMsg::Pose(pose));
-        self.tracking.send(TrackingMsg::Pose(rear, speed_mps));
-        self.scout.send(ScoutTaskingMsg::Pose(pose, speed_mps));
-        self.recovery.send(RecoveryMsg::Pose(rear));
-        if let Some(g) = &*self.grid.lock().unwrap_or_else(|e| e.into_inner()) {
-            let view = GridView { geometry: g.geometry, cells: &g.cells };
-            let (ahead_m, behind_m) = crate::clearance::clearance(&view, pose, self.half_len_m);
-            self.recovery.send(RecoveryMsg::Clearance { ahead_m, behind_m });
+    /// Route one output of an actor (or a source) and deliver what it feeds.
+    pub(crate) fn emit(&self, out: UgvOutput) {
+        if let Some(tap) = self.tap.get() {
+            tap(Tapped::Output(&out));
+        }
+        let mut wiring = self.wiring.lock().unwrap_or_else(|e| e.into_inner());
+        wiring.route(out, &mut |_edge, delivery| self.deliver(delivery));
+    }
+
+    /// Let `tap` see the wiring's traffic from now on (once; a second tap is ignored).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) fn tap(&self, tap: DeliveryTap) {
+        let _ = self.tap.set(tap);
+    }
+
+    fn deliver(&self, delivery: Delivery) {
+        if let Some(tap) = self.tap.get() {
+            tap(Tapped::Delivery(&delivery));
+        }
+        match delivery {
+            Delivery::Mapping(m) => self.mapping.send(m),
+            Delivery::Planner(input) => self.planner.send(PlannerMsg::Input(input)),
+            Delivery::Ordering(m) => self.ordering.send(m),
+            Delivery::ScoutTasking(m) => self.scout.send(m),
+            Delivery::Tracking(m) => self.tracking.send(m),
+            Delivery::Recovery(m) => self.recovery.send(m),
+            Delivery::DriveByWire(c) => self.dbw.send(DbwPeerMsg::Input(DbwMsg::Command(c))),
+            Delivery::GridService(u) => self.grid_out.publish(&u),
+            Delivery::VictimReached(a) => self.progress.reached(&a),
+            Delivery::Link(msg) => {
+                if let Err(e) = self.link.send(msg) {
+                    tracing::warn!("message for the fleet not sent: {e}");
+                }
+            }
         }
     }
 }
@@ -168,86 +182,64 @@ pub(crate) fn children(
     boot_epoch: u64,
     board: glide_heartbeat::StateBoard,
 ) -> Result<UgvParts, crate::isolation::IsolationError> {
-    let peers = UgvPeers::new(&cfg.ugv);
+    children_with(cfg, link, hardware, boot_epoch, board, true)
+}
+
+/// [`children`], with the live world under simulated hardware only when `world` (a test
+/// drives the senses itself).
+pub(crate) fn children_with(
+    cfg: &VehicleConfig,
+    link: SharedLink,
+    hardware: Hardware,
+    boot_epoch: u64,
+    board: glide_heartbeat::StateBoard,
+    world: bool,
+) -> Result<UgvParts, crate::isolation::IsolationError> {
     let progress = MissionProgress::default();
+    let peers = UgvPeers::new(cfg, progress.clone(), link.clone());
     let memory = FirmwareMemory::default();
     let sim = (hardware == Hardware::Simulated).then(SharedPacmod::new);
     let me = link.vehicle();
     let scout = cfg.fleet.vehicles.iter().find(|v| v.role == Role::UavScout).map(|v| VehicleId(v.id)).unwrap_or(me);
-    let override_until: Arc<Mutex<Option<Instant>>> = Arc::new(Mutex::new(None));
 
     let mut children = vec![dbw::child(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory.clone(), sim.clone())];
-    if let Some(sim) = &sim {
-        children.push(crate::live::child(cfg, sim.clone(), peers.clone(), board));
+    if let (Some(sim), true) = (&sim, world) {
+        let setup = glide_sim_live::WorldSetup {
+            live: cfg.live.clone(),
+            ugv: cfg.ugv.clone(),
+            resolution_m: cfg.mapping.resolution_m,
+            arrival_radius_m: cfg.tracking.arrival_radius_m,
+        };
+        let p = peers.clone();
+        let out = glide_sim_live::VehicleOut { senses: Arc::new(move |o| p.emit(o)), dbw: peers.dbw.clone() };
+        children.push(glide_sim_live::child(setup, sim.clone(), out, board));
     }
     let p = peers.clone();
-    let grid_out = crate::grid_out::GridOut::open(&cfg.vehicle.name, &cfg.shm);
-    let grid = Arc::new(move |u: GridUpdate| {
-        grid_out.publish(&u);
-        p.ordering.send(OrderingMsg::Map { seq: u.change.seq, geometry: u.geometry, cells: u.cells.clone() });
-        *p.grid.lock().unwrap_or_else(|e| e.into_inner()) = Some(u.clone());
-        p.planner.send(PlannerMsg::Map(u));
-    });
+    let grid = Arc::new(move |u| p.emit(UgvOutput::Grid(u)));
     children.push(glide_mapping::actor::child(cfg.mapping.clone(), cfg.ugv.clone(), grid));
     let p = peers.clone();
-    let plans = Arc::new(move |plan: glide_messages::local::Plan| {
-        p.scout.send(ScoutTaskingMsg::Plan(plan.clone()));
-        p.recovery.send(RecoveryMsg::PlanStatus(plan.status));
-        // The planner's poses are body-centre ones; pure pursuit follows them with the
-        // rear axle.
-        let mut rear = plan;
-        for pose in &mut rear.poses {
-            *pose = rear_axle_of(*pose, &p.ugv);
-        }
-        p.tracking.send(TrackingMsg::Plan(rear));
-    });
+    let plans = Arc::new(move |plan| p.emit(UgvOutput::Plan(plan)));
     let isolated = crate::isolation::process_args(cfg, glide_planner::isolated::CHILD_NAME)?;
     children.push(glide_planner::actor::child(cfg.planner.clone(), cfg.ugv.clone(), plans, isolated));
     let p = peers.clone();
-    let orders = Arc::new(move |o: OrderUpdate| {
-        p.planner.send(PlannerMsg::Target(o.first_victim()));
-        p.scout.send(ScoutTaskingMsg::Order(o.first_victim(), o.second_victim()));
-    });
-    children.push(glide_ordering::actor::child(cfg.ordering.clone(), cfg.ugv.clone(), orders));
+    let orders = Arc::new(move |o| p.emit(UgvOutput::Order(o)));
+    let recomputations = Arc::new(AtomicU64::new(0));
+    children.push(
+        glide_ordering::actor::child(cfg.ordering.clone(), cfg.ugv.clone(), orders, recomputations.clone())
+            .with_counter("recomputations", recomputations),
+    );
     children.push(glide_scout_tasking::actor::child(cfg.scout_tasking.clone(), link.clone(), scout, boot_epoch));
-    let (p, until) = (peers.clone(), override_until.clone());
-    let commands = Arc::new(move |c: ControlCommand| {
-        let overridden = until.lock().unwrap_or_else(|e| e.into_inner()).is_some_and(|t| Instant::now() < t);
-        if !overridden {
-            p.dbw.send(DbwPeerMsg::Input(DbwMsg::Command(c)));
-        }
-        p.recovery.send(RecoveryMsg::Command(c));
-    });
-    let (p, done, radius) = (peers.clone(), progress.clone(), cfg.tracking.arrival_radius_m);
-    let arrivals = Arc::new(move |a: Arrival| {
-        done.reached(&a);
-        p.ordering.send(OrderingMsg::Arrived { goal: a.goal, max_m: radius });
-    });
+    let p = peers.clone();
+    let commands = Arc::new(move |c| p.emit(UgvOutput::Command(c)));
+    let p = peers.clone();
+    let arrivals = Arc::new(move |a| p.emit(UgvOutput::Arrival(a)));
     children.push(glide_tracking::actor::child(cfg.tracking.clone(), cfg.ugv.clone(), commands, arrivals));
     let p = peers.clone();
-    let seq = Arc::new(AtomicU64::new(0));
-    let recovery = Arc::new(move |step: RecoveryStep| {
-        if let Some(c) = step.command {
-            *override_until.lock().unwrap_or_else(|e| e.into_inner()) = Some(Instant::now() + OVERRIDE_HOLD);
-            p.dbw.send(DbwPeerMsg::Input(DbwMsg::Command(c)));
-        }
-        if let Some(area) = step.blocked {
-            // The blocked cells enter the map as our own obstacle report: the planner's
-            // window changes and the replan rule sees a new obstacle on the path.
-            let meta = Meta {
-                source: me,
-                boot_epoch,
-                seq: seq.fetch_add(1, AtomicOrdering::Relaxed),
-                stamp_us: unix_us(SystemTime::now()),
-            };
-            let report =
-                ObstacleReport { meta, footprint: area.corners.to_vec(), class: ObstacleClass::Other, confidence: 1.0 };
-            p.mapping.send(MappingMsg::Obstacle(report));
-        }
+    let recovery = Arc::new(move |answered, step: glide_recovery::RecoveryStep| {
         if step.replan {
             tracing::info!("recovery done; the planner replans from here");
-            p.planner.send(PlannerMsg::Replan);
         }
+        p.emit(UgvOutput::Recovery { answered, step });
     });
     children.push(glide_recovery::actor::child(
         cfg.recovery.clone(),
@@ -256,8 +248,8 @@ pub(crate) fn children(
         boot_epoch,
         recovery,
     ));
-    let inbox = crate::inbox::InboxPeers { mapping: peers.mapping.clone(), ordering: peers.ordering.clone() };
-    children.push(crate::inbox::child(link, inbox));
+    let p = peers.clone();
+    children.push(crate::inbox::child(link, Arc::new(move |msg| p.emit(UgvOutput::Fleet(msg)))));
     let brake_hold = UgvBrakeHold::new(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory, sim);
     Ok(UgvParts { children, peers, brake_hold, progress })
 }

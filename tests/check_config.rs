@@ -13,23 +13,42 @@ fn check(path: &Path) -> (i32, String) {
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
-/// The UGV config with one line replaced, written to a temp file.
-fn variant(from: &str, to: &str) -> (tempfile::TempDir, PathBuf, usize) {
-    let src = std::fs::read_to_string(root().join("config/ugv.toml")).unwrap();
-    let line = src.lines().position(|l| l == from).unwrap_or_else(|| panic!("`{from}` not in config/ugv.toml")) + 1;
-    let changed: Vec<&str> = src.lines().map(|l| if l == from { to } else { l }).collect();
+/// The UGV config and the fleet file it names in a temp folder, one line of `file`
+/// (`ugv.toml` or `fleet.toml`) replaced: the folder, the UGV config's path (`bad.toml`)
+/// and the replaced line's number.
+fn variant_in(file: &str, from: &str, to: &str) -> (tempfile::TempDir, PathBuf, usize) {
     let dir = tempfile::tempdir().unwrap();
+    let mut line = 0;
+    for (name, target) in [("ugv.toml", "bad.toml"), ("fleet.toml", "fleet.toml")] {
+        let src = std::fs::read_to_string(root().join("config").join(name)).unwrap();
+        let out = if name == file {
+            line = src.lines().position(|l| l == from).unwrap_or_else(|| panic!("`{from}` not in config/{name}")) + 1;
+            src.lines().map(|l| if l == from { to } else { l }).collect::<Vec<_>>().join("\n")
+        } else {
+            src
+        };
+        std::fs::write(dir.path().join(target), out).unwrap();
+    }
     let path = dir.path().join("bad.toml");
-    std::fs::write(&path, changed.join("\n")).unwrap();
     (dir, path, line)
 }
 
-fn assert_rejected(from: &str, to: &str, key_path: &str) {
-    let (_dir, path, line) = variant(from, to);
+/// [`variant_in`] the UGV config.
+fn variant(from: &str, to: &str) -> (tempfile::TempDir, PathBuf, usize) {
+    variant_in("ugv.toml", from, to)
+}
+
+fn assert_rejected_in(file: &str, from: &str, to: &str, key_path: &str) {
+    let (_dir, path, line) = variant_in(file, from, to);
     let (code, err) = check(&path);
     assert_eq!(code, 2, "exit code for `{to}`: {err}");
-    assert!(err.contains(&format!("bad.toml:{line}:")), "line {line} not named in: {err}");
+    let shown = if file == "ugv.toml" { "bad.toml" } else { file };
+    assert!(err.contains(&format!("{shown}:{line}:")), "{shown}:{line} not named in: {err}");
     assert!(err.contains(&format!("`{key_path}`")), "key path `{key_path}` not named in: {err}");
+}
+
+fn assert_rejected(from: &str, to: &str, key_path: &str) {
+    assert_rejected_in("ugv.toml", from, to, key_path);
 }
 
 #[test]
@@ -37,8 +56,9 @@ fn shipped_configs_are_valid() {
     for entry in std::fs::read_dir(root().join("config")).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        // sim.toml is the simulator's own file, checked by its tests.
-        if path.extension().is_some_and(|e| e == "toml") && name != "sim.toml" {
+        // sim.toml is the simulator's own file, checked by its tests; fleet.toml is checked
+        // with every vehicle file that names it.
+        if path.extension().is_some_and(|e| e == "toml") && name != "sim.toml" && name != "fleet.toml" {
             let (code, err) = check(&path);
             assert_eq!(code, 0, "{name}: {err}");
         }
@@ -58,12 +78,12 @@ fn wrong_type_names_key_and_line() {
 #[test]
 fn out_of_range_names_key_and_line() {
     assert_rejected("max_speed_mps = 2.0", "max_speed_mps = 50.0", "ugv.max_speed_mps");
-    assert_rejected("latitude_deg = 32.8801", "latitude_deg = 132.0", "fleet.datum.latitude_deg");
+    assert_rejected_in("fleet.toml", "latitude_deg = 32.8801", "latitude_deg = 132.0", "datum.latitude_deg");
 }
 
 #[test]
 fn unknown_enum_value_names_key_and_line() {
-    assert_rejected("role = \"uav-scout\"", "role = \"boat\"", "fleet.vehicles[2].role");
+    assert_rejected_in("fleet.toml", "role = \"uav-scout\"", "role = \"boat\"", "vehicles[2].role");
 }
 
 #[test]
@@ -79,4 +99,48 @@ fn missing_file_exits_2() {
     let (code, err) = check(Path::new("/nonexistent/glide.toml"));
     assert_eq!(code, 2);
     assert!(err.contains("cannot read"), "{err}");
+}
+
+#[test]
+fn the_fleet_file_is_checked_with_the_vehicle_file() {
+    // A duplicate vehicle id in the fleet file: refused, naming the fleet file, key and line.
+    assert_rejected_in("fleet.toml", "id = 3", "id = 2", "vehicles[2].id");
+    // A fleet file that is not there: refused, naming it.
+    let (dir, path, _) = variant("max_speed_mps = 2.0", "max_speed_mps = 2.0");
+    std::fs::remove_file(dir.path().join("fleet.toml")).unwrap();
+    let (code, err) = check(&path);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("fleet.toml") && err.contains("cannot read"), "{err}");
+}
+
+#[test]
+fn a_uavs_signing_key_is_checked_as_run_checks_it() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(root().join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
+    let key = dir.path().join("mavlink.key");
+    let src = std::fs::read_to_string(root().join("config/uav-scout.toml")).unwrap();
+    let commented = "# key_path = \"/etc/glide/mavlink.key\"";
+    assert!(src.contains(commented), "uav-scout.toml shows the key_path line");
+    let config = dir.path().join("uav-scout.toml");
+    std::fs::write(&config, src.replace(commented, &format!("key_path = \"{}\"", key.display()))).unwrap();
+    let check_with = |bytes: Option<&[u8]>, mode: u32| {
+        let _ = std::fs::remove_file(&key);
+        if let Some(b) = bytes {
+            std::fs::write(&key, b).unwrap();
+            std::fs::set_permissions(&key, std::fs::Permissions::from_mode(mode)).unwrap();
+        }
+        check(&config)
+    };
+    let (code, err) = check_with(None, 0o600);
+    assert_eq!(code, 2, "a missing key: {err}");
+    assert!(err.contains("autopilot.signing.key_path") && err.contains("cannot read signing key"), "{err}");
+    let (code, err) = check_with(Some(&[7u8; 32]), 0o644);
+    assert_eq!(code, 2, "a key others can read: {err}");
+    assert!(err.contains("chmod 600"), "{err}");
+    let (code, err) = check_with(Some(&[7u8; 31]), 0o600);
+    assert_eq!(code, 2, "a key of 31 bytes: {err}");
+    assert!(err.contains("32 raw bytes"), "{err}");
+    let (code, err) = check_with(Some(&[7u8; 32]), 0o600);
+    assert_eq!(code, 0, "a good key: {err}");
 }

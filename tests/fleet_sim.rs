@@ -3,8 +3,8 @@
 //! UAV), every tree comes up, each UAV's bridge finds its simulated PX4, and all three stop
 //! cleanly on SIGTERM.
 //!
-//! The vehicles do not talk to each other yet: the inter-vehicle link is the in-process hub,
-//! which only reaches actors of the same process (the Zenoh link is a later issue).
+//! The vehicles do not talk to each other: the inter-vehicle link is the in-process hub,
+//! which only reaches actors of the same process.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -43,6 +43,8 @@ fn ugv_and_both_uavs_run_side_by_side() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
+    // Every vehicle file names the fleet file beside it.
+    std::fs::copy(root.join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
     let mut configs = Vec::new();
     for (name, port) in [("ugv", None), ("uav-search", Some("14540")), ("uav-scout", Some("14541"))] {
         let mut text = std::fs::read_to_string(root.join("config").join(format!("{name}.toml"))).unwrap();
@@ -89,7 +91,7 @@ fn ugv_and_both_uavs_run_side_by_side() {
             "mapping",
             "planner",
             "ordering",
-            "scout_tasking",
+            "scout-tasking",
             "tracking",
             "recovery",
             "inbox",

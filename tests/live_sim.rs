@@ -10,8 +10,8 @@ use std::process::Command;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-mod common;
-use common::{run_simulated, status};
+mod support;
+use support::{run_simulated, status};
 
 /// The live missions run in real time: one at a time, so that two simulated vehicles and
 /// their control loops do not share the two cores of a CI machine.
@@ -79,7 +79,7 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     let pid = guard.0.as_ref().unwrap().id().to_string();
 
     let end = Instant::now() + DEADLINE;
-    let alive = |guard: &mut common::Guard| {
+    let alive = |guard: &mut support::Guard| {
         assert!(guard.0.as_mut().unwrap().try_wait().unwrap().is_none(), "glide run exited early:\n{}", read(&log));
         assert!(Instant::now() < end, "mission not done within {DEADLINE:?}:\n{}", read(&log));
         std::thread::sleep(Duration::from_millis(100));
@@ -135,7 +135,7 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
         "mapping",
         "planner",
         "ordering",
-        "scout_tasking",
+        "scout-tasking",
         "tracking",
         "recovery",
         "inbox",
@@ -163,12 +163,49 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     log
 }
 
+/// The distance the live world's judge logged when the vehicle's centre reached the victim.
+fn driven_m(log: &str) -> f64 {
+    let line = log.lines().find(|l| l.contains("reached a victim")).unwrap_or_else(|| panic!("no arrival:\n{log}"));
+    // The human log format may colour field names: drop the ANSI escapes first.
+    let mut plain = String::new();
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            chars.by_ref().find(|c| c.is_ascii_alphabetic());
+        } else {
+            plain.push(c);
+        }
+    }
+    let value = plain.split("driven_m=").nth(1).and_then(|v| v.split_whitespace().next());
+    value.and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("no driven_m in {plain}"))
+}
+
 #[test]
 fn the_supervised_ugv_drives_around_a_wall_to_the_victim() {
     // A 30 m LiDAR window (a real one sees farther than the paper's 10 m): the wall is seen
     // while the vehicle can still turn (4.2 m turning radius, no reversing).
     let log = mission(30.0, false);
     assert!(!log.contains("recovery done"), "no recovery should be needed:\n{log}");
+    // The lock-step mission of the same flow on the same world, start and LiDAR (the
+    // simulator's Local setting: LiDAR only) drives the same way: both succeed, and the
+    // distances agree within 5 %.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("world.toml");
+    std::fs::write(&file, WORLD).unwrap();
+    let world = glide_sim::World::load(&file).unwrap();
+    let cfg = glide_sim::SimConfig {
+        setting: glide_sim::Setting::Local,
+        start_jitter_m: 0.0,
+        lidar_window_m: 30.0,
+        ..glide_sim::SimConfig::default()
+    };
+    let truth = glide_sim::TruthGrid::new(&world, 0.5);
+    let (lock_step, _) = glide_sim::run_mission(&world, &truth, &cfg, glide_sim::RunOptions::default());
+    assert!(lock_step.success, "{lock_step:?}");
+    let live = driven_m(&log);
+    let gap = (live - lock_step.distance_m).abs() / lock_step.distance_m;
+    eprintln!("driven: live {live:.2} m, lock-step {:.2} m", lock_step.distance_m);
+    assert!(gap <= 0.05, "live {live:.1} m, lock-step {:.1} m: {:.1} % apart", lock_step.distance_m, gap * 100.0);
 }
 
 #[test]
@@ -177,13 +214,10 @@ fn a_process_isolated_planner_is_sigkilled_restarted_and_plans_the_rest() {
     assert!(log.contains("isolated child ready"), "the child process logs to the supervisor's log:\n{log}");
 }
 
-/// Not in the default run: with the paper's myopic 10 m window the real-time mission is the
-/// Local baseline's situation, and like Local in the lock-step ablation (collisions in some
-/// trials) it touched the wall in 2 of 5 runs on 2026-12-12 after its third no-path recovery.
-/// On 2026-12-15, after the steering-lag speed cap, the body-centre arcs and the replan at
-/// recovery's end, it passed 4 runs of 5 (the one touch was before the replan fix): better,
-/// not yet proven on a loaded 2-core machine in real time. The no-path recovery itself is
-/// tested deterministically (actors/recovery/tests/no_path.rs and the lock-step mission).
+/// Not in the default run: with the paper's 10 m window the real-time mission is the Local
+/// baseline's situation, and like Local in the lock-step ablation it touches the wall in some
+/// runs (4 of 5 passed when last tried on this 2-core machine). The no-path recovery itself
+/// is tested deterministically (actors/recovery/tests/no_path.rs and the lock-step mission).
 /// Run with `cargo test -p glide --test live_sim -- --ignored`.
 #[test]
 #[ignore = "real-time myopic mission: touches the wall in some runs, like the Local baseline"]

@@ -5,8 +5,8 @@ use std::path::Path;
 use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
-mod common;
-use common::{run_simulated, status};
+mod support;
+use support::{run_simulated, status};
 
 const GLIDE: &str = env!("CARGO_BIN_EXE_glide");
 /// Liveness deadline for the real process: generous, never a speed assertion.

@@ -1,7 +1,8 @@
 //! The full ablation (2 difficulties x 2 λ x 3 settings x 40 trials = 480 lock-step
-//! missions) on every core, beside a single-thread baseline of 5 trials per cell measured in
-//! the same run: the wall time of the whole table, the per-trial cost, and the speed-up.
-//! Target: the 480-trial run within 60 s on the 2-core dev machine.
+//! missions, seed 1) on every core, beside a single-thread baseline of 5 trials per cell
+//! measured in the same run: the wall time of the whole table, the per-trial cost, the
+//! speed-up, and the table itself (ideal perception, then field perception) in the result
+//! file. Target: the 480-trial run within 60 s on the 2-core dev machine.
 
 use std::time::Instant;
 
@@ -24,6 +25,23 @@ fn main() {
     let per_trial_1 = baseline_s / baseline.runs.len() as f64;
     let per_trial_n = full_s / full.runs.len() as f64;
     let simulated_s: f64 = full.runs.iter().map(|r| r.result.duration_s).sum();
+    let field = run(&spec(40, jobs, PerceptionMode::Field), &|_, _| {});
+    let table = |a: &glide_sim::ablation::Ablation| {
+        a.cells
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "world": format!("{:?}", c.difficulty).to_lowercase(),
+                    "lambda": c.lambda,
+                    "setting": c.setting,
+                    "success_pct": round3(c.success_pct),
+                    "duration_s": round3(c.duration_s),
+                    "distance_m": round3(c.distance_m),
+                    "failures_timeout_collision_nopath_immobilised": c.failures,
+                })
+            })
+            .collect::<Vec<_>>()
+    };
     print_summary(
         "ablation",
         serde_json::json!({
@@ -36,6 +54,8 @@ fn main() {
             "speedup_vs_single_thread": round3(per_trial_1 / per_trial_n),
             "simulated_s_per_wall_s": round3(simulated_s / full_s),
             "target_wall_s": 60.0,
+            "table_ideal": table(&full),
+            "table_field": table(&field),
         }),
     );
 }

@@ -78,16 +78,90 @@ pub fn round3(x: f64) -> f64 {
     (x * 1000.0).round() / 1000.0
 }
 
-/// Print the benchmark's one machine-readable summary line: `{"bench": name, ...fields}`.
+/// Print the benchmark's one machine-readable summary line, `{"bench": name, ...fields}`,
+/// and write it with the machine, the UTC date and the commit to `bench/results/NAME.json`
+/// (the file the READMEs point at; a failure to write is reported, not fatal).
 pub fn print_summary(name: &str, mut fields: serde_json::Value) {
     if let Some(map) = fields.as_object_mut() {
         map.insert("bench".into(), serde_json::Value::String(name.into()));
     }
     println!("{fields}");
+    let record = serde_json::json!({
+        "bench": name,
+        "machine": machine(),
+        "date_utc": date_utc(std::time::SystemTime::now()),
+        "commit": commit(),
+        "summary": fields,
+    });
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let path = dir.join(format!("{name}.json"));
+    let text = serde_json::to_string_pretty(&record).unwrap_or_default() + "\n";
+    if let Err(e) = std::fs::create_dir_all(&dir).and_then(|()| std::fs::write(&path, text)) {
+        eprintln!("warning: {} not written: {e}", path.display());
+    }
+}
+
+/// The machine: CPU model, logical cores, OS and architecture.
+fn machine() -> serde_json::Value {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let model = cpuinfo
+        .lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split(':').nth(1))
+        .map_or("unknown", str::trim)
+        .to_string();
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    serde_json::json!({
+        "cpu": model,
+        "cores": cores,
+        "os": std::env::consts::OS,
+        "arch": std::env::consts::ARCH,
+    })
+}
+
+/// The checkout's commit, with `+dirty` when the tree has uncommitted changes.
+fn commit() -> Option<String> {
+    let git = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let head = git(&["rev-parse", "HEAD"])?;
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    Some(if dirty { format!("{head}+dirty") } else { head })
+}
+
+/// `t` as an ISO 8601 UTC date and time, to the second.
+pub fn date_utc(t: std::time::SystemTime) -> String {
+    let secs = t.duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn dates_are_utc_civil_dates() {
+        use std::time::{Duration, UNIX_EPOCH};
+        assert_eq!(super::date_utc(UNIX_EPOCH), "1970-01-01T00:00:00Z");
+        assert_eq!(super::date_utc(UNIX_EPOCH + Duration::from_secs(951_782_400)), "2000-02-29T00:00:00Z");
+        assert_eq!(super::date_utc(UNIX_EPOCH + Duration::from_secs(1_797_478_861)), "2026-12-17T03:41:01Z");
+    }
+
     use super::*;
 
     #[test]

@@ -1,8 +1,11 @@
 //! In-vehicle messages between the actors of one process.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{CellBox, Point2, Pose2};
+use crate::grid::GridGeometry;
 
 /// What the tracking controller asks of the drive-by-wire actor. Road-wheel terms; the
 /// drive-by-wire envelope clamps and rate-limits every field before it reaches the bus.
@@ -74,4 +77,16 @@ pub struct MapChange {
     pub changed: CellBox,
     /// True when some cell became occupied (only these can invalidate a path).
     pub new_obstacles: bool,
+}
+
+/// A published planning window: where it lies, its cells and what changed. Mapping emits
+/// it; the planner, recovery and the grid service read it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridUpdate {
+    /// Where the window lies.
+    pub geometry: GridGeometry,
+    /// The cell codes (shared, so fan-out to several readers copies nothing).
+    pub cells: Arc<[u8]>,
+    /// What changed since the previous update.
+    pub change: MapChange,
 }

@@ -1,10 +1,11 @@
 //! The GLIDE runtime: what every vehicle's process shares.
 //!
+//! * [`clock`]: the vehicle's monotonic clock that shells stamp their cores' inputs with.
 //! * [`config`]: typed, validated configuration with errors that name the file, the key
-//!   path and the line.
+//!   path and the line (the runtime-free `glide-params` crate, re-exported).
 //! * [`isolation`]: actors hosted in child processes of the supervisor, over iceoryx2.
 //! * [`link`]: the [`link::Link`] interface for inter-vehicle messages, and the in-process
-//!   implementation the tests and the lock-step simulator use.
+//!   implementation (tests, several vehicles in one process).
 //! * [`sd_notify`]: systemd readiness and watchdog notifications.
 //! * [`shm`]: zero-copy on-host transport over iceoryx2 (camera frames, grids).
 //! * [`supervisor`]: the OTP-style supervision tree, stable actor handles, the safe state.
@@ -14,7 +15,9 @@
 #![warn(missing_docs, unreachable_pub)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
-pub mod config;
+pub mod clock;
+/// Typed, validated configuration (the `glide-params` crate).
+pub use glide_params as config;
 pub mod control;
 pub mod isolation;
 pub mod link;

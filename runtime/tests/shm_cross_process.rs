@@ -1,15 +1,14 @@
 //! A 6 MB camera frame crosses from a publisher process to a subscriber process without
 //! being copied: the subscriber reads it inside the same /dev/shm object the publisher wrote.
 
-#[path = "shm_common.rs"]
-mod common;
+mod support;
 
 use std::io::{BufReader, Write};
 use std::time::Duration;
 
-use common::*;
 use glide_messages::shm::{ImageHeader, PixelFormat};
 use glide_runtime::shm::{mapping, ImagePublisher, ImageSubscriber, ShmNode};
+use support::shm::*;
 
 const WIDTH: u32 = 1920;
 const HEIGHT: u32 = 1080;

@@ -1,16 +1,15 @@
 //! A subscriber whose publisher process is SIGKILLed returns within its timeout, and the
 //! next node to start removes the dead node's resources.
 
-#[path = "shm_common.rs"]
-mod common;
+mod support;
 
 use std::io::BufReader;
 use std::time::{Duration, Instant};
 
-use common::*;
 use glide_messages::geometry::CellBox;
 use glide_messages::shm::GridHeader;
 use glide_runtime::shm::{list_nodes, GridPublisher, GridSubscriber, ShmNode, ShmReceiveError};
+use support::shm::*;
 
 const WAIT: Duration = Duration::from_millis(300);
 // Liveness bound for a loaded machine; far above WAIT, far below a hang.

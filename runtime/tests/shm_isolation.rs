@@ -1,13 +1,11 @@
 //! A process-isolated actor answers, is SIGKILLed, is restarted by its supervisor as a new
 //! process, and answers again; `status` lists it as a `process` child.
 
-#[path = "shm_common.rs"]
-mod common;
+mod support;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use common::unique_prefix;
 use glide_runtime::isolation::{
     process_child, run_child, ChildArgs, ChildCommand, IsolatedActor, IsolatedMsg, IsolationConfig, CHILD_NAME_ENV,
 };
@@ -15,6 +13,7 @@ use glide_runtime::supervisor::{
     Handle, Hardware, OperatorReset, RestartIntensity, RestartType, SafeState, Strategy, SupervisionTree,
     SupervisorSpec,
 };
+use support::shm::unique_prefix;
 
 // Liveness bound for real processes on a loaded machine, not a speed claim.
 const DEADLINE: Duration = Duration::from_secs(60);

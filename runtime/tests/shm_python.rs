@@ -4,16 +4,15 @@
 //! Needs the `iceoryx2` Python package (0.10, scripts/requirements.txt): run scripts/setup,
 //! or point `GLIDE_PYTHON` at an interpreter that has it.
 
-#[path = "shm_common.rs"]
-mod common;
+mod support;
 
 use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::*;
 use glide_runtime::shm::{ImageSubscriber, ShmNode, ShmReceiveError};
+use support::shm::*;
 
 // Liveness bound (Python start-up on a loaded machine), not a speed claim.
 const DEADLINE: Duration = Duration::from_secs(60);

@@ -1,6 +1,6 @@
 //! The control channel against a live tree: status, kill, reset over the Unix socket.
 
-mod supervisor_common;
+mod support;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -10,7 +10,7 @@ use glide_runtime::control::{request, socket_path, ControlServer, Request};
 use glide_runtime::supervisor::{
     Backoff, ChildState, Hardware, RestartIntensity, RestartType, Strategy, SupervisionTree, SupervisorSpec,
 };
-use supervisor_common::*;
+use support::supervisor::*;
 
 fn temp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("glide-ctl-{tag}-{}", std::process::id()));

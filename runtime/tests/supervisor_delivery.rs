@@ -70,7 +70,7 @@ proptest! {
     #[test]
     fn accepted_messages_are_handled_or_counted_lost(ops in proptest::collection::vec(op(), 1..40), buffer in 1usize..6) {
         let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-        let (accepted, handled, lost) = rt.block_on(async move {
+        let (accepted, handled, lost, depth) = rt.block_on(async move {
             let handled = Arc::new(AtomicU64::new(0));
             let h2 = handled.clone();
             let spec = SupervisorSpec::new(Restarts::OneForOne).with_buffer(buffer).child(
@@ -113,8 +113,10 @@ proptest! {
             let st = tree.registry().status_of("counter").unwrap();
             tree.shutdown().await.unwrap();
             // A dropped request was accepted and lost with an incarnation: count it in.
-            (accepted + dropped_gets, handled.load(Ordering::SeqCst), st.lost_messages)
+            (accepted + dropped_gets, handled.load(Ordering::SeqCst), st.lost_messages, st.mailbox_depth)
         });
         prop_assert_eq!(handled + lost, accepted, "handled {} + lost {} != accepted {}", handled, lost, accepted);
+        // Everything sent before the answered request was handled or lost: none waits.
+        prop_assert_eq!(depth, 0);
     }
 }

@@ -1,6 +1,6 @@
 //! Restart intensity, backoff, start failures, escalation and the safe state.
 
-mod supervisor_common;
+mod support;
 
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
@@ -10,7 +10,7 @@ use glide_runtime::supervisor::{
     Backoff, ChildSpec, ChildState, Hardware, ResetError, RestartIntensity, RestartType, ShutdownError, Strategy,
     SupervisionTree, SupervisorSpec, TreeEvent, TreeMode,
 };
-use supervisor_common::*;
+use support::supervisor::*;
 
 #[tokio::test(start_paused = true)]
 async fn a_panicking_pre_start_is_retried_with_backoff() {

@@ -1,7 +1,7 @@
 //! Stable handles: messages sent during a restart are delivered or refused, never silently
 //! dropped; messages stranded in a dead mailbox are counted; trees do not collide.
 
-mod supervisor_common;
+mod support;
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -10,7 +10,7 @@ use glide_runtime::supervisor::{
     Backoff, CallError, ChildState, Hardware, LookupError, RestartIntensity, RestartType, SendError, Strategy,
     SupervisionTree, SupervisorSpec, TreeEvent,
 };
-use supervisor_common::*;
+use support::supervisor::*;
 use tokio::sync::Semaphore;
 
 fn one(journal: &Journal, plan: StartPlan, buffer: usize) -> SupervisorSpec {

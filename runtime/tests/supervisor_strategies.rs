@@ -1,7 +1,7 @@
 //! Restart strategies: the right children restart, in the right order, and the others keep
 //! their state.
 
-mod supervisor_common;
+mod support;
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -9,7 +9,7 @@ use std::time::Duration;
 use glide_runtime::supervisor::{
     Backoff, ChildState, Hardware, RestartIntensity, RestartType, Strategy, SupervisionTree, SupervisorSpec,
 };
-use supervisor_common::*;
+use support::supervisor::*;
 
 fn spec(strategy: Strategy, journal: &Journal) -> SupervisorSpec {
     SupervisorSpec::new(strategy)

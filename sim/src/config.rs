@@ -1,6 +1,6 @@
 //! The simulation config (`config/sim.toml`): setting, λ, seed, step, timeouts, perception.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// What the ground vehicle knows of the world (the paper's three columns).
@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 pub enum Setting {
     /// The whole map known from the start; 300 x 300 planning window.
     Gt,
-    /// Onboard LiDAR only, and the planning window shrinks to the 10 x 10 m LiDAR window.
+    /// Onboard LiDAR only (the paper's 10 x 10 m window): what it has seen stays in the map,
+    /// planned over on the 300 x 300 window with the unknown as free.
     Local,
     /// LiDAR plus the terrain scout's map; 300 x 300 planning window.
     Glide,
@@ -137,7 +138,16 @@ pub struct SimConfig {
     pub lambda: f64,
     /// Trial seed: start jitter, perception noise.
     pub seed: u64,
-    /// Simulation step, seconds (the control loop runs every step).
+    /// The ground vehicle's file (`glide run`'s config), relative to the working directory:
+    /// every core runs with its parameters and at its configured rate.
+    pub vehicle: String,
+    /// What `vehicle` holds (loaded by [`SimConfig::load`]; defaults otherwise, which are what
+    /// `config/ugv.toml` states).
+    #[serde(skip)]
+    pub ugv: crate::UgvFile,
+    /// The pose period of the lock-step mission, seconds: sensing, mapping, planning and scout
+    /// tasking take the vehicle's pose this often. Tracking and drive-by-wire run at their
+    /// own configured rates, the vehicle model at drive-by-wire's.
     pub step_s: f64,
     /// Simulated-time limit, seconds; the mission gets the larger of this and
     /// `tour_time_factor` x the straight-line tour time at full speed.
@@ -147,25 +157,20 @@ pub struct SimConfig {
     /// Start pose jitter for world files, ± metres per axis (generated worlds already draw
     /// their start).
     pub start_jitter_m: f64,
-    /// A victim is reached within this distance of the vehicle's centre, metres.
-    pub arrival_radius_m: f64,
     /// Side of the LiDAR window, metres.
     pub lidar_window_m: f64,
-    /// Added to the vehicle's half-width when the map dilates obstacles for the planner,
-    /// metres (the mapping core's `localisation_margin_m`).
-    pub planning_margin_m: f64,
     /// LiDAR windows per second.
     pub lidar_rate_hz: f64,
     /// Side of the scout camera's ground footprint, metres.
     pub footprint_m: f64,
     /// Scout camera frames (footprints) per second that reach the map.
     pub footprint_rate_hz: f64,
-    /// Scout flight altitude, metres.
-    pub scout_altitude_m: f64,
-    /// Scout tasks per second.
-    pub scout_task_rate_hz: f64,
     /// Scout perception model.
     pub perception: PerceptionMode,
+    /// Process the flow's nodes at each microstep in an order drawn from this seed instead of
+    /// their rank order (a conformance check: the outcome must not change).
+    #[serde(skip)]
+    pub permute_seed: Option<u64>,
     /// The field model's numbers.
     pub field: FieldPerception,
 }
@@ -177,19 +182,18 @@ impl Default for SimConfig {
             setting: Setting::Glide,
             lambda: 1.0,
             seed: 1,
+            vehicle: "config/ugv.toml".into(),
+            ugv: crate::UgvFile::default(),
             step_s: 0.05,
             timeout_s: 180.0,
             tour_time_factor: 3.0,
             start_jitter_m: 5.0,
-            arrival_radius_m: 2.0,
             lidar_window_m: 10.0,
-            planning_margin_m: 0.5,
             lidar_rate_hz: 10.0,
             footprint_m: 50.0,
             footprint_rate_hz: 2.0,
-            scout_altitude_m: 15.0,
-            scout_task_rate_hz: 2.0,
             perception: PerceptionMode::Ideal,
+            permute_seed: None,
             field: FieldPerception::default(),
         }
     }
@@ -202,14 +206,19 @@ impl Validate for SimConfig {
         v.range("timeout_s", self.timeout_s, 1.0, 100_000.0);
         v.range("tour_time_factor", self.tour_time_factor, 1.0, 100.0);
         v.range("start_jitter_m", self.start_jitter_m, 0.0, 50.0);
-        v.range("arrival_radius_m", self.arrival_radius_m, 0.1, 20.0);
         v.range("lidar_window_m", self.lidar_window_m, 2.0, 200.0);
-        v.range("planning_margin_m", self.planning_margin_m, 0.0, 5.0);
         v.range("lidar_rate_hz", self.lidar_rate_hz, 0.1, 100.0);
         v.range("footprint_m", self.footprint_m, 1.0, 500.0);
         v.range("footprint_rate_hz", self.footprint_rate_hz, 0.1, 60.0);
-        v.range("scout_altitude_m", self.scout_altitude_m, 2.0, 120.0);
-        v.range("scout_task_rate_hz", self.scout_task_rate_hz, 0.1, 50.0);
         v.section("field", &self.field);
+    }
+}
+
+impl SimConfig {
+    /// Load `path` and the vehicle file it names (relative to the working directory).
+    pub fn load(path: &std::path::Path) -> Result<Self, glide_params::ConfigError> {
+        let mut cfg: Self = glide_params::load_toml(path)?;
+        cfg.ugv = crate::UgvFile::load(std::path::Path::new(&cfg.vehicle))?;
+        Ok(cfg)
     }
 }

@@ -6,15 +6,15 @@
 use std::io::Write;
 
 use glide_drive_by_wire::bus::CandumpWriter;
-use glide_drive_by_wire::codec::{Gear as PacmodGear, PacmodFrame};
+use glide_drive_by_wire::codec::PacmodFrame;
 use glide_drive_by_wire::core::{DbwInputs, DriveByWire, Mode, OperatorRequest};
 use glide_drive_by_wire::sim_pacmod::{SimPacmod, SimPacmodScript};
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_messages::geometry::Pose2;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
-use crate::vehicle::{Actuation, BicycleModel, Gear};
+use crate::vehicle::{Actuation, BicycleModel};
 
 /// The candump interface label of the simulated bus.
 pub const SIM_CAN_IFACE: &str = "simcan0";
@@ -35,9 +35,10 @@ pub struct DriveChain {
 }
 
 impl DriveChain {
-    /// A parked vehicle at `pose`, PACMOD in manual; `log` keeps a `candump -L` log.
-    pub fn new(ugv: UgvParams, pose: Pose2, log: bool) -> Self {
-        let dbw = DriveByWire::new(DriveByWireConfig::default(), ugv.clone());
+    /// A parked vehicle at `pose`, PACMOD in manual, the drive-by-wire core on `config`;
+    /// `log` keeps a `candump -L` log.
+    pub fn new(config: DriveByWireConfig, ugv: UgvParams, pose: Pose2, log: bool) -> Self {
+        let dbw = DriveByWire::new(config, ugv.clone());
         Self {
             dbw,
             pacmod: SimPacmod::new(SimPacmodScript::default()),
@@ -99,18 +100,7 @@ impl DriveChain {
 
     /// What PACMOD applies now, as the vehicle model's input.
     pub fn actuation(&self) -> Actuation {
-        let a = self.pacmod.actuators();
-        Actuation {
-            accel: a.accel,
-            brake: a.brake,
-            steering_wheel_rad: a.steering_wheel_rad,
-            gear: match a.gear {
-                Some(PacmodGear::Forward) | Some(PacmodGear::Low) => Gear::Forward,
-                Some(PacmodGear::Reverse) => Gear::Reverse,
-                Some(PacmodGear::Neutral) => Gear::Neutral,
-                _ => Gear::Park,
-            },
-        }
+        Actuation::of_pacmod(&self.pacmod.actuators())
     }
 
     fn log_frame(&mut self, now_us: u64, f: &PacmodFrame) {

@@ -1,4 +1,4 @@
-//! The procedural world generator of the ablation, with the parameters fixed so
+//! The procedural world generator of the ablation, with its parameters fixed so
 //! that results cannot be tuned through the worlds.
 //!
 //! A 150 x 150 m area; the start at (75, 107) ± 5 m heading south and the victim at

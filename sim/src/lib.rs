@@ -6,14 +6,15 @@
 //!   simulated PACMOD), [`scout`] (the terrain scout's airframe), [`sensors`] (the LiDAR
 //!   window and the scout camera's footprint, ideal or field-like).
 //! - [`mission`]: the lock-step mission loop that calls the same pure cores the actors wrap;
-//!   [`ablation`]: the paper's Table I; [`svg`]: the picture of a run.
+//!   [`ablation`]: the paper's Table I; [`svg`]: the picture of a run; [`fleet_link`]: the
+//!   in-memory link between the simulated vehicles.
 
 #![warn(missing_docs, unreachable_pub)]
 
 pub mod ablation;
 pub mod config;
-pub mod control;
 pub mod drive;
+pub mod fleet_link;
 pub mod generator;
 pub mod geometry;
 pub mod mission;
@@ -23,10 +24,12 @@ pub mod sensors;
 pub mod svg;
 pub mod truth;
 pub mod vehicle;
+pub mod vehicle_file;
 pub mod world;
 
 pub use config::{PerceptionMode, Setting, SimConfig};
 pub use generator::{generate, Difficulty};
 pub use mission::{run_mission, Failure, MissionResult, MissionTrace, RunOptions};
 pub use truth::TruthGrid;
+pub use vehicle_file::UgvFile;
 pub use world::{World, WorldError, WorldFile};

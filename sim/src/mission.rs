@@ -1,37 +1,38 @@
-//! The lock-step mission: one deterministic loop that advances simulated time in fixed
-//! steps and, each step, calls the same pure cores the actors wrap (mapping, planning with
-//! its replan rule, ordering, scout tasking, tracking control, recovery, the drive-by-wire
-//! envelope and PACMOD codec, the MAVLink bridge) around the simulated hardware (bicycle
-//! model behind the simulated PACMOD, the scout airframe behind the simulated PX4, the
-//! LiDAR window, the scout camera). Messages between the vehicles go through the
-//! in-process link, framed and decoded on the way. A seed fixes a trial to the bit: no
-//! wall clock, no unseeded randomness, no iteration over hash maps that matters.
+//! The lock-step mission: the UGV's role flow ([`glide_roles::ugv::UgvFlow`], the same
+//! wiring and cores `glide run` runs as actors) stepped by the lock-step executor
+//! ([`glide_roles::lockstep::LockStep`]) around the simulated hardware: the bicycle model
+//! behind the drive-by-wire core and the simulated PACMOD, the scout airframe behind the
+//! MAVLink bridge and the simulated PX4, the LiDAR window, the scout camera. The vehicle
+//! file that ships gives every parameter and rate. The clocks tick at integer microsecond
+//! periods: the simulation step (the scout and the link), tracking's and scout tasking's
+//! ticks, and drive-by-wire's command rate (the pose and the LiDAR when due, then the
+//! drive-by-wire core, the simulated PACMOD and the vehicle model on the flow's latest
+//! command); at each instant the executor settles the flow before drive-by-wire runs. Messages between the vehicles
+//! go through the fleet link ([`crate::fleet_link`]), framed and decoded on the way. The judge (collision,
+//! arrival, no path, immobilisation, time) only observes. A seed fixes a trial to the bit:
+//! no wall clock, no unseeded randomness, no iteration over hash maps that matters.
 
 use glide_mapping::evidence::Source;
-use glide_mapping::{LidarWindow, Mapper, MappingConfig};
+use glide_mapping::{LidarWindow, Mapper};
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::{CellState, GridGeometry};
-use glide_messages::local::{Plan, PlanStatus};
-use glide_messages::wire::WireMessage;
-use glide_messages::VehicleId;
-use glide_ordering::{Ordering, OrderingConfig};
-use glide_planner::{Planner, PlannerConfig, ReplanRule};
-use glide_runtime::config::UgvParams;
-use glide_runtime::link::{InProcessHub, Link, Subscription};
-use glide_scout_tasking::{extension_target, ScoutInputs, ScoutTasker, ScoutTaskingConfig};
+use glide_messages::local::PlanStatus;
+use glide_params::UgvParams;
+use glide_roles::lockstep::LockStep;
+use glide_roles::ugv::{Delivery, UgvFlow, UgvOutput};
+use glide_scout_tasking::node::ScoutTaskingMsg;
+use glide_tracking::node::TrackingMsg;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::control::ControlStack;
 use crate::drive::DriveChain;
+use crate::fleet_link::{FleetHub, FleetLink, Inbox};
 use crate::geometry::Aabb;
-use crate::scout_stack::{ScoutStack, SCOUT_ID};
+use crate::scout_stack::ScoutStack;
 use crate::sensors::lidar_window;
 use crate::{Setting, SimConfig, TruthGrid, World};
 
-/// The ground vehicle's fleet id in the simulation.
-pub const UGV_ID: VehicleId = VehicleId(1);
 /// A plan that stays `NoPath` this long ends the trial as [`Failure::NoPath`], seconds.
 const NO_PATH_LIMIT_S: f64 = 15.0;
 /// Below this progress over [`IMMOBILISED_WINDOW_S`] after the recovery core has raised its
@@ -39,8 +40,8 @@ const NO_PATH_LIMIT_S: f64 = 15.0;
 const IMMOBILISED_PROGRESS_M: f64 = 1.0;
 /// See [`IMMOBILISED_PROGRESS_M`], seconds.
 const IMMOBILISED_WINDOW_S: f64 = 30.0;
-/// The trajectories are sampled this often for pictures, steps.
-const TRACK_EVERY: u64 = 5;
+/// The trajectories are sampled this often for pictures, vehicle-model steps.
+const TRACK_EVERY: u64 = 8;
 
 /// Why a trial failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -193,6 +194,20 @@ pub fn run_mission(
     Mission::new(world, truth, cfg, opts).run()
 }
 
+/// The senders outside the flow, ranked after its nodes (the executor's canonical order).
+mod source {
+    /// The pose source (the vehicle model's state).
+    pub(super) const POSE: u32 = 100;
+    /// The LiDAR.
+    pub(super) const LIDAR: u32 = 101;
+    /// The fleet link's inbox.
+    pub(super) const FLEET: u32 = 102;
+    /// The cores' clocks.
+    pub(super) const CLOCK: u32 = 103;
+    /// The mission's start (known victims).
+    pub(super) const START: u32 = 104;
+}
+
 struct Mission<'w> {
     world: &'w World,
     truth: &'w TruthGrid,
@@ -201,55 +216,40 @@ struct Mission<'w> {
     rng: ChaCha8Rng,
     step_us: u64,
     limit_s: f64,
-    _hub: InProcessHub,
-    ugv_link: glide_runtime::link::InProcessLink,
-    inbox: Subscription,
-    mapper: Mapper,
-    planner: Planner,
-    rule: ReplanRule,
-    ordering: Ordering,
-    tasker: Option<ScoutTasker>,
-    control: ControlStack,
+    _hub: FleetHub,
+    ugv_link: FleetLink,
+    inbox: Inbox,
+    exec: LockStep<UgvFlow>,
     drive: DriveChain,
     scout: Option<ScoutStack>,
     lidar: LidarWindow,
-    plan: Option<Plan>,
-    plan_seq: u64,
-    plans: u32,
     remaining: Vec<Point2>,
-    order_dirty: bool,
     hash: Fnv,
     trace: MissionTrace,
 }
 
 impl<'w> Mission<'w> {
     fn new(world: &'w World, truth: &'w TruthGrid, cfg: &SimConfig, opts: RunOptions) -> Self {
-        let ugv = UgvParams::default();
+        let file = &cfg.ugv;
+        let ugv = file.cores.ugv.clone();
+        let me = file.ugv_id();
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let start = jittered_start(world, &ugv, cfg.start_jitter_m, &mut rng);
         let step_us = (cfg.step_s * 1e6).round() as u64;
         let limit_s = time_limit_s(world, start.position(), cfg, &ugv);
-        let hub = InProcessHub::new();
-        let ugv_link = hub.endpoint(UGV_ID);
+        let hub = FleetHub::new();
+        let ugv_link = hub.endpoint(me);
         let inbox = ugv_link.subscribe();
-        // Obstacles are dilated by the half-width plus this margin around the body centre
-        // that the planner checks: it covers the tracking error and part of the overhang
-        // (the 3.6 m body reaches 1.8 m fore and aft of its centre).
-        let mut mapping = MappingConfig { localisation_margin_m: cfg.planning_margin_m, ..MappingConfig::default() };
-        let mut planning = PlannerConfig { lambda: cfg.lambda, ..PlannerConfig::default() };
-        if cfg.setting == Setting::Local {
-            // The paper's Local baseline plans on the LiDAR window only: the window shrinks
-            // to it and the victim becomes a proxy goal on its boundary.
-            let cells = (cfg.lidar_window_m / mapping.resolution_m).round() as u32;
-            mapping.window_width_cells = cells;
-            mapping.window_height_cells = cells;
-            mapping.recenter_threshold_cells = 1;
-            planning.replan_proxy_remaining_m = cfg.lidar_window_m / 4.0;
-        }
-        let mut mapper = Mapper::new(mapping, &ugv);
+        // Local is the paper's "only onboard LiDAR": the LiDAR senses its window, what it
+        // has seen stays in the map, and the planner plans on the whole window with the
+        // unknown as free, as for GLIDE.
+        let mut cores = file.cores.clone();
+        cores.planner.lambda = cfg.lambda;
+        let scout_id = file.scout_id().filter(|_| cfg.setting == Setting::Glide);
+        let mut flow = UgvFlow::new(&cores, me, 1, scout_id);
         if cfg.setting == Setting::Gt {
             let [w, h] = world.bounds_m;
-            let map = mapper.map_mut();
+            let map = flow.mapping.mapper_mut().map_mut();
             let _ = map.add_free_polygon(
                 &Aabb { min: Point2::new(0.0, 0.0), max: Point2::new(w, h) }.corners(),
                 Source::Aerial,
@@ -258,24 +258,12 @@ impl<'w> Mission<'w> {
                 let _ = map.add_obstacle_polygon(ring, Source::Aerial);
             }
         }
-        let planner = Planner::new(planning.clone(), &ugv);
-        let rule = ReplanRule::new(&planning);
-        let ordering = Ordering::new(OrderingConfig::default(), &ugv);
-        let (tasker, scout) = if cfg.setting == Setting::Glide {
-            let tasking = ScoutTaskingConfig {
-                altitude_m: cfg.scout_altitude_m,
-                rate_hz: cfg.scout_task_rate_hz,
-                ..ScoutTaskingConfig::default()
-            };
-            (
-                Some(ScoutTasker::new(tasking, UGV_ID, 1, SCOUT_ID)),
-                Some(ScoutStack::new(cfg, world, start.position(), &hub, &mut rng)),
-            )
-        } else {
-            (None, None)
-        };
-        let control = ControlStack::new(&ugv, cfg.arrival_radius_m);
-        let drive = DriveChain::new(ugv.clone(), start, opts.can_log);
+        let scout = scout_id.map(|id| ScoutStack::new(cfg, id, world, start.position(), &hub, &mut rng));
+        let mut exec = LockStep::new(flow);
+        if let Some(seed) = cfg.permute_seed {
+            exec = exec.permute(seed);
+        }
+        let drive = DriveChain::new(file.drive_by_wire.clone(), ugv.clone(), start, opts.can_log);
         let lidar =
             LidarWindow::new(GridGeometry { origin: Point2::default(), resolution_m: 0.5, width: 1, height: 1 });
         Self {
@@ -289,119 +277,92 @@ impl<'w> Mission<'w> {
             _hub: hub,
             ugv_link,
             inbox,
-            mapper,
-            planner,
-            rule,
-            ordering,
-            tasker,
-            control,
+            exec,
             drive,
             scout,
             lidar,
-            plan: None,
-            plan_seq: 0,
-            plans: 0,
             remaining: world.victims.clone(),
-            order_dirty: true,
             hash: Fnv::new(),
             trace: MissionTrace::default(),
         }
     }
 
-    /// The body-centre pose: what the map, the planner and scout tasking see.
-    fn pose(&self) -> Pose2 {
-        self.drive.vehicle.centre_pose()
-    }
-
-    /// The victim the order says to drive to.
-    fn target(&mut self) -> Option<Point2> {
-        if self.remaining.is_empty() {
-            return None;
+    /// The scout and the link at one of the simulation's steps: the scout flies and looks,
+    /// the link delivers what reached the ground vehicle.
+    fn scout_step(&mut self, now_us: u64) {
+        let dt = self.step_us as f64 * 1e-6;
+        if let Some(scout) = &mut self.scout {
+            scout.step(now_us, dt, self.world, &mut self.rng);
         }
-        if self.order_dirty || self.ordering.order().is_none() {
-            self.order_dirty = false;
-            let pose = self.pose().position();
-            let view = self.mapper.view();
-            // The map sequence is held fixed between victim changes: re-solving the order on
-            // every LiDAR update would cost a Dijkstra field per victim per frame.
-            let seq = self.plans as u64;
-            let _ = self.ordering.update(&view, seq, pose, &self.remaining);
+        while let Some(d) = self.inbox.try_recv() {
+            self.exec.inject(source::FLEET, UgvOutput::Fleet(d.message));
         }
-        let order = self.ordering.order()?;
-        order.first().map(|i| self.remaining[i]).or(Some(self.remaining[0]))
     }
 
-    fn next_victim(&self) -> Option<Point2> {
-        self.ordering.order().and_then(|o| o.second()).and_then(|i| self.remaining.get(i).copied())
-    }
-
-    fn replan(&mut self, now_us: u64) {
-        let Some(victim) = self.target() else {
-            self.plan = None;
-            return;
-        };
-        self.plan_seq += 1;
-        let pose = self.pose();
-        let view = self.mapper.view();
-        let (plan, _stats) = self.planner.plan_to_victim(&view, pose, victim, self.plan_seq, now_us);
-        self.plans += 1;
-        self.control.set_plan(&plan);
-        self.plan = Some(plan);
+    /// The vehicle's own senses at one of the vehicle model's instants: the LiDAR when due
+    /// (not needed when the whole map is known), then the pose.
+    fn sense(&mut self, lidar_due: bool) {
+        let pose = self.drive.vehicle.centre_pose();
+        if self.cfg.setting != Setting::Gt && lidar_due {
+            lidar_window(self.truth, pose.position(), self.cfg.lidar_window_m, &mut self.lidar);
+            self.exec.inject(source::LIDAR, UgvOutput::Lidar(self.lidar.clone()));
+        }
+        self.exec.inject(source::POSE, UgvOutput::Pose { pose, speed_mps: self.drive.vehicle.speed_mps });
     }
 
     fn run(mut self) -> (MissionResult, MissionTrace) {
-        let dt = self.step_us as f64 * 1e-6;
-        let lidar_every = ((1.0 / self.cfg.lidar_rate_hz) / dt).round().max(1.0) as u64;
+        let period = |hz: f64| ((1e6 / hz).round() as u64).max(1);
+        let tracking_us = self.exec.flow().tracking_period_us();
+        let tasking_us = self.exec.flow().scout_tasking_period_us();
+        let dbw_us = period(self.cfg.ugv.drive_by_wire.command_rate_hz);
+        let lidar_us = period(self.cfg.lidar_rate_hz);
+        let arrival_radius_m = self.cfg.ugv.cores.tracking.arrival_radius_m;
+        let mut next = Clocks { scout: 0, lidar: 0, tracking: 0, tasking: tasking_us.map(|_| 0), dbw: 0 };
         let mut failure = None;
-        let mut step: u64 = 0;
+        let mut steps: u64 = 0;
+        let mut end_of_time = 0u64;
         let mut no_path_since: Option<u64> = None;
         let mut reached = 0usize;
         let mut finished_us = None;
         let mut progress_mark: Option<(u64, Point2)> = None;
         let limit_us = (self.limit_s * 1e6) as u64;
+        self.exec.inject(source::START, UgvOutput::KnownVictims(self.world.victims.clone()));
         loop {
-            let now_us = step * self.step_us;
-            let pose = self.pose();
-            // Sensing: LiDAR (not needed when the whole map is known).
-            if self.cfg.setting != Setting::Gt && step.is_multiple_of(lidar_every) {
-                lidar_window(self.truth, pose.position(), self.cfg.lidar_window_m, &mut self.lidar);
-                let _ = self.mapper.add_lidar(&self.lidar);
+            let now_us = next.earliest();
+            self.exec.advance(now_us);
+            if now_us == next.scout {
+                self.scout_step(now_us);
+                next.scout += self.step_us;
             }
-            // The scout flies and looks; its reports arrive over the link.
-            if let Some(scout) = &mut self.scout {
-                scout.step(now_us, dt, self.world, &mut self.rng);
+            // The pose source reports the vehicle model's state at its instants.
+            if now_us == next.dbw {
+                let lidar_due = now_us >= next.lidar;
+                if lidar_due {
+                    next.lidar += lidar_us * ((now_us - next.lidar) / lidar_us + 1);
+                }
+                self.sense(lidar_due);
             }
-            while let Some(d) = self.inbox.try_recv() {
-                match &d.message {
-                    WireMessage::ObstacleReport(r) => {
-                        let _ = self.mapper.add_obstacle_report(r);
-                    }
-                    WireMessage::ObservedArea(a) => {
-                        let _ = self.mapper.add_observed_area(a);
-                    }
-                    _ => {}
+            if now_us == next.tracking {
+                self.exec.deliver(source::CLOCK, Delivery::Tracking(TrackingMsg::Tick));
+                next.tracking += tracking_us;
+            }
+            if let (Some(t), Some(p)) = (next.tasking.as_mut(), tasking_us) {
+                if now_us == *t {
+                    self.exec.deliver(source::CLOCK, Delivery::ScoutTasking(ScoutTaskingMsg::Tick));
+                    *t += p;
                 }
             }
-            // Map, replan rule, planning.
-            let change = self.mapper.refresh(pose.position());
-            let mut replan = self.plan.is_none() && !self.remaining.is_empty();
-            if let (Some(ch), false) = (change, replan) {
-                let view = self.mapper.view();
-                replan = self.rule.on_map_change(self.plan.as_ref(), pose, &ch, &view).is_some();
+            if let Err(e) = self.exec.settle() {
+                panic!("the UGV's flow must settle: {e}");
             }
-            if !replan && !self.remaining.is_empty() {
-                replan = self.rule.on_pose(self.plan.as_ref(), pose).is_some();
+            for msg in std::mem::take(&mut self.exec.flow_mut().sinks.outbox) {
+                let _ = self.ugv_link.send(msg);
             }
-            if self.control.wants_replan() {
-                replan = true;
-            }
-            if replan {
-                self.replan(now_us);
-            }
-            match self.plan.as_ref().map(|p| p.status) {
-                // The recovery core's no-path back-off restarts the clock: only a NoPath that
-                // outlasts its bounded attempts ends the trial.
-                Some(PlanStatus::NoPath) if !self.control.recovering() => {
+            // The judge watches the plan: a NoPath that outlasts the recovery core's bounded
+            // back-offs ends the trial.
+            let flow = self.exec.flow();
+            match flow.sinks.plan.as_ref().map(|p| p.status) {
+                Some(PlanStatus::NoPath) if !flow.recovery.recovering() => {
                     let since = *no_path_since.get_or_insert(now_us);
                     if now_us - since > (NO_PATH_LIMIT_S * 1e6) as u64 {
                         failure = Some(Failure::NoPath);
@@ -410,26 +371,17 @@ impl<'w> Mission<'w> {
                 }
                 _ => no_path_since = None,
             }
-            // Scout tasking over the link.
-            let next_victim = self.next_victim();
-            if let Some(tasker) = &mut self.tasker {
-                let beyond = extension_target(self.plan.as_ref(), self.remaining.first().copied(), next_victim);
-                let inputs = ScoutInputs {
-                    vehicle: pose,
-                    speed_mps: self.drive.vehicle.speed_mps,
-                    plan: self.plan.as_ref(),
-                    beyond,
-                    grid: None,
-                };
-                if let Some(task) = tasker.due(now_us as f64 * 1e-6, &inputs) {
-                    let _ = self.ugv_link.send(WireMessage::ScoutTask(task));
-                }
+            if now_us != next.dbw {
+                continue;
             }
-            // Tracking control and recovery, then the drive chain.
-            let command = self.control.step(now_us, &self.drive.vehicle, &mut self.mapper, &self.ugv_link);
-            self.drive.step(now_us, dt, Some(command), true);
-            step += 1;
-            let now_us = step * self.step_us;
+            // Drive-by-wire, PACMOD and the vehicle model, one command period, on the latest
+            // arbitrated command.
+            let command = self.exec.flow().sinks.command;
+            self.drive.step(now_us, dbw_us as f64 * 1e-6, command, true);
+            next.dbw += dbw_us;
+            steps += 1;
+            let now_us = next.dbw;
+            end_of_time = now_us;
             let v = &self.drive.vehicle;
             self.hash.f64(v.pose.x);
             self.hash.f64(v.pose.y);
@@ -438,31 +390,28 @@ impl<'w> Mission<'w> {
                 self.hash.f64(s.model.position[0]);
                 self.hash.f64(s.model.position[1]);
             }
-            if self.opts.trace && step.is_multiple_of(TRACK_EVERY) {
+            if self.opts.trace && steps.is_multiple_of(TRACK_EVERY) {
                 self.trace.ugv.push(v.pose.position());
                 if let Some(s) = &self.scout {
                     self.trace.scout.push(s.ground());
                 }
             }
-            // The judge: collision, arrival, immobilisation, time.
+            // The judge: collision, arrival, immobilisation, time. It only observes.
             if self.world.collides(&v.footprint()) {
                 failure = Some(Failure::Collision);
                 break;
             }
             let centre = v.centre();
             let before = self.remaining.len();
-            self.remaining.retain(|p| p.distance(centre) > self.cfg.arrival_radius_m);
+            self.remaining.retain(|p| p.distance(centre) > arrival_radius_m);
             if self.remaining.len() != before {
                 reached += before - self.remaining.len();
-                self.order_dirty = true;
-                self.plan = None;
-                self.control.clear_plan();
                 if self.remaining.is_empty() {
                     finished_us = Some(now_us);
                     break;
                 }
             }
-            if self.control.recovery_requests() > 0 {
+            if self.exec.flow().sinks.recovery_requests > 0 {
                 let mark = *progress_mark.get_or_insert((now_us, centre));
                 if centre.distance(mark.1) >= IMMOBILISED_PROGRESS_M {
                     progress_mark = Some((now_us, centre));
@@ -476,12 +425,13 @@ impl<'w> Mission<'w> {
                 break;
             }
         }
-        let end_us = finished_us.unwrap_or(step * self.step_us);
+        let end_us = finished_us.unwrap_or(end_of_time);
         let success = failure.is_none() && self.remaining.is_empty();
         let (scout_distance_m, scout_setpoints, obstacle_reports, gated) = self
             .scout
             .as_ref()
             .map_or((0.0, 0, 0, 0), |s| (s.model.odometer_m, s.setpoints_received(), s.camera.reports, s.camera.gated));
+        let sinks = &self.exec.flow().sinks;
         let result = MissionResult {
             world: self.world.name.clone(),
             setting: self.cfg.setting,
@@ -491,12 +441,12 @@ impl<'w> Mission<'w> {
             failure,
             duration_s: end_us as f64 * 1e-6,
             distance_m: self.drive.vehicle.odometer_m,
-            replans: self.plans.saturating_sub(1),
+            replans: sinks.plans.saturating_sub(1),
             scout_distance_m,
             victims_reached: reached,
             victims_total: self.world.victims.len(),
             time_limit_s: self.limit_s,
-            recovery_requests: self.control.recovery_requests(),
+            recovery_requests: sinks.recovery_requests,
             can_frames: self.drive.frames_sent,
             scout_setpoints,
             obstacle_reports,
@@ -506,10 +456,27 @@ impl<'w> Mission<'w> {
         if self.opts.trace {
             self.trace.end = self.drive.vehicle.pose.position();
             self.trace.ugv.push(self.trace.end);
-            self.trace.known = known_map(&self.mapper, self.world);
+            self.trace.known = known_map(self.exec.flow().mapping.mapper(), self.world);
         }
         self.trace.can_log = self.drive.take_log();
         (result, self.trace)
+    }
+}
+
+/// The next instant of each of the mission's clocks, microseconds.
+struct Clocks {
+    scout: u64,
+    lidar: u64,
+    tracking: u64,
+    tasking: Option<u64>,
+    dbw: u64,
+}
+
+impl Clocks {
+    /// The earliest instant something is due (the pose and the LiDAR ride on the vehicle
+    /// model's instants).
+    fn earliest(&self) -> u64 {
+        self.scout.min(self.tracking).min(self.dbw).min(self.tasking.unwrap_or(u64::MAX))
     }
 }
 

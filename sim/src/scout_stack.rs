@@ -1,7 +1,7 @@
 //! The terrain scout in the lock-step loop: its autopilot bridge (the same
 //! [`glide_autopilot::AutopilotCore`] its actor wraps) talking MAVLink 2 bytes to the
 //! autopilot crate's simulated PX4, which hands the setpoints to the airframe model; its
-//! camera producing obstacle reports and footprints; its end of the in-process link.
+//! camera producing obstacle reports and footprints; its end of the fleet link.
 
 use std::collections::VecDeque;
 
@@ -10,18 +10,16 @@ use glide_autopilot::{AutopilotConfig, AutopilotCore};
 use glide_messages::geometry::Point2;
 use glide_messages::wire::{Meta, WireMessage};
 use glide_messages::VehicleId;
-use glide_runtime::config::Datum;
-use glide_runtime::link::{InProcessHub, InProcessLink, Link, Subscription};
+use glide_params::Datum;
 use nalgebra::{UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{PerceptionMode, SimConfig};
+use crate::fleet_link::{FleetHub, FleetLink, Inbox};
 use crate::scout::{ScoutLimits, ScoutModel};
 use crate::sensors::{aerial_frame, GeoregistrationError};
 use crate::World;
 
-/// The scout's fleet id in the simulation.
-pub const SCOUT_ID: VehicleId = VehicleId(2);
 /// Telemetry rounds per second from the simulated PX4.
 const TELEMETRY_RATE_HZ: f64 = 10.0;
 
@@ -39,12 +37,14 @@ pub struct CameraStats {
 /// One scout: bridge, simulated PX4, airframe, camera, link.
 #[derive(Debug)]
 pub struct ScoutStack {
+    /// The scout's fleet id.
+    id: VehicleId,
     bridge: AutopilotCore,
     px4: SimPx4,
     /// The airframe.
     pub model: ScoutModel,
-    link: InProcessLink,
-    inbox: Subscription,
+    link: FleetLink,
+    inbox: Inbox,
     next_telemetry_us: u64,
     next_frame_us: u64,
     last_frame_us: u64,
@@ -62,26 +62,35 @@ pub struct ScoutStack {
 }
 
 impl ScoutStack {
-    /// A scout hovering at the flight altitude above `at`, attached to `hub`.
-    pub fn new(cfg: &SimConfig, world: &World, at: Point2, hub: &InProcessHub, rng: &mut ChaCha8Rng) -> Self {
+    /// Scout `id`, hovering at the flight altitude above `at`, attached to `hub`.
+    pub fn new(
+        cfg: &SimConfig,
+        id: VehicleId,
+        world: &World,
+        at: Point2,
+        hub: &FleetHub,
+        rng: &mut ChaCha8Rng,
+    ) -> Self {
+        let altitude_m = cfg.ugv.cores.scout_tasking.altitude_m;
         let [w, h] = world.bounds_m;
         let margin = 30.0;
         let mut ap = AutopilotConfig { target_system_id: 1, ..AutopilotConfig::default() };
         ap.offboard.enabled = true;
         ap.offboard.auto_arm = true;
-        ap.offboard.altitude_m = cfg.scout_altitude_m;
+        ap.offboard.altitude_m = altitude_m;
         ap.offboard.geofence_enu_m =
             vec![[-margin, -margin], [w + margin, -margin], [w + margin, h + margin], [-margin, h + margin]];
         let datum = Datum::default();
         let origin = Vector3::new(at.x, at.y, 0.0);
         let px4 = SimPx4::new(SimPx4Config { datum, local_origin_enu_m: origin, ..SimPx4Config::default() }, None);
         let bridge = AutopilotCore::new(ap, &datum, None);
-        let link = hub.endpoint(SCOUT_ID);
+        let link = hub.endpoint(id);
         let inbox = link.subscribe();
-        let model = ScoutModel::new(ScoutLimits::default(), [at.x, at.y, cfg.scout_altitude_m]);
+        let model = ScoutModel::new(ScoutLimits::default(), [at.x, at.y, altitude_m]);
         let georeg = (cfg.perception == PerceptionMode::Field).then(|| GeoregistrationError::new(&cfg.field, rng));
         let frame_period_us = (1e6 / cfg.footprint_rate_hz).round() as u64;
         let mut s = Self {
+            id,
             bridge,
             px4,
             model,
@@ -127,7 +136,7 @@ impl ScoutStack {
     pub fn step(&mut self, now_us: u64, dt_s: f64, world: &World, rng: &mut ChaCha8Rng) {
         while let Some(d) = self.inbox.try_recv() {
             if let WireMessage::ScoutTask(task) = d.message {
-                if task.scout == SCOUT_ID {
+                if task.scout == self.id {
                     self.tasks_received += 1;
                     self.bridge.set_task(task, now_us);
                 }
@@ -159,8 +168,8 @@ impl ScoutStack {
         }
         while self.outbox.front().is_some_and(|(due, _)| *due <= now_us) {
             let (_, msg) = self.outbox.pop_front().expect("front exists");
-            // The in-process link queues without bound while connected; a framing error
-            // would be a bug in the report (vertex cap), dropped like a lost radio packet.
+            // The fleet link delivers at once; a framing error would be a bug in the report
+            // (vertex cap), dropped like a lost radio packet.
             let _ = self.link.send(msg);
         }
     }
@@ -192,10 +201,10 @@ impl ScoutStack {
         };
         let miss = if field { self.field.miss_probability } else { 0.0 };
         let latency_us = if field { (self.field.latency_s * 1e6) as u64 } else { 0 };
-        let seq = &mut self.seq;
+        let (seq, source) = (&mut self.seq, self.id);
         let mut meta = || {
             *seq += 1;
-            Meta { source: SCOUT_ID, boot_epoch: 1, seq: *seq, stamp_us: now_us }
+            Meta { source, boot_epoch: 1, seq: *seq, stamp_us: now_us }
         };
         // The camera looks straight down from the true position; the report is placed
         // through the scout's own (telemetry) position, plus the georegistration error.

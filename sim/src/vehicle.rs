@@ -2,7 +2,7 @@
 //! PACMOD actuators output (pedal ratios, steering-wheel angle, gear).
 
 use glide_messages::geometry::{Point2, Pose2};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::geometry;
 
@@ -41,6 +41,25 @@ pub struct Actuation {
     pub steering_wheel_rad: f64,
     /// Gear.
     pub gear: Gear,
+}
+
+impl Actuation {
+    /// What the simulated PACMOD's actuators apply, as the vehicle model's input (any gear
+    /// but forward, low, reverse and neutral holds the vehicle as park does).
+    pub fn of_pacmod(a: &glide_drive_by_wire::sim_pacmod::SimActuators) -> Self {
+        use glide_drive_by_wire::codec::Gear as PacmodGear;
+        Self {
+            accel: a.accel,
+            brake: a.brake,
+            steering_wheel_rad: a.steering_wheel_rad,
+            gear: match a.gear {
+                Some(PacmodGear::Forward) | Some(PacmodGear::Low) => Gear::Forward,
+                Some(PacmodGear::Reverse) => Gear::Reverse,
+                Some(PacmodGear::Neutral) => Gear::Neutral,
+                _ => Gear::Park,
+            },
+        }
+    }
 }
 
 /// Kinematic bicycle model, reference point at the rear axle centre.
@@ -114,16 +133,6 @@ impl BicycleModel {
         Pose2::new(self.pose.x + a * c, self.pose.y + a * s, self.pose.heading_rad)
     }
 }
-
-/// The rear-axle pose of a body-centre pose (the inverse of [`BicycleModel::centre_pose`]):
-/// pure pursuit steers the rear axle along the plan.
-pub fn rear_axle_of(centre: Pose2, params: &UgvParams) -> Pose2 {
-    let (s, c) = centre.heading_rad.sin_cos();
-    let a = params.wheelbase_m / 2.0;
-    Pose2::new(centre.x - a * c, centre.y - a * s, centre.heading_rad)
-}
-
-impl BicycleModel {}
 
 /// An angle wrapped to (−π, π].
 pub fn wrap(a: f64) -> f64 {

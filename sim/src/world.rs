@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use glide_messages::geometry::{Point2, Pose2};
-use glide_runtime::config::{self, ConfigError, Validate, Validator};
+use glide_params::{self as config, ConfigError, Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{self, Aabb};
@@ -290,7 +290,7 @@ polygon = [[10.0, 10.0], [20.0, 10.0], [15.0, 18.0]]
     }
 
     #[test]
-    fn the_issue_example_parses() {
+    fn the_format_example_parses() {
         let w = World::parse(Path::new("w.toml"), GOOD).unwrap();
         assert_eq!(w.name, "u-corridor");
         assert_eq!(w.obstacles.len(), 2);

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use glide_messages::geometry::Pose2;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 use glide_sim::drive::DriveChain;
 use glide_sim::{run_mission, Failure, PerceptionMode, RunOptions, Setting, SimConfig, TruthGrid, World};
 
@@ -92,7 +92,7 @@ fn drive_ahead(chain: &mut DriveChain, steps: u64) -> u64 {
 
 #[test]
 fn pacmod_reverts_to_manual_when_the_drive_by_wire_process_stops() {
-    let mut chain = DriveChain::new(UgvParams::default(), Pose2::new(0.0, 0.0, 0.0), false);
+    let mut chain = DriveChain::new(Default::default(), UgvParams::default(), Pose2::new(0.0, 0.0, 0.0), false);
     let t = drive_ahead(&mut chain, 100);
     assert!(chain.pacmod_enabled(), "engaged and driving");
     assert!(chain.vehicle.speed_mps > 1.0, "{}", chain.vehicle.speed_mps);
@@ -108,7 +108,7 @@ fn pacmod_reverts_to_manual_when_the_drive_by_wire_process_stops() {
 
 #[test]
 fn the_deadman_brakes_actively_while_staying_enabled_when_commands_stop() {
-    let mut chain = DriveChain::new(UgvParams::default(), Pose2::new(0.0, 0.0, 0.0), false);
+    let mut chain = DriveChain::new(Default::default(), UgvParams::default(), Pose2::new(0.0, 0.0, 0.0), false);
     let t = drive_ahead(&mut chain, 100);
     let v0 = chain.vehicle.speed_mps;
     // The controller goes silent but the drive-by-wire core keeps running.
@@ -118,4 +118,20 @@ fn the_deadman_brakes_actively_while_staying_enabled_when_commands_stop() {
     assert!(chain.pacmod_enabled(), "still enabled: disabling would release the brake");
     assert!(chain.actuation().brake >= 0.69, "deadman brake: {:?}", chain.actuation());
     assert!(chain.vehicle.speed_mps < 0.05 && v0 > 1.0, "stopped: {}", chain.vehicle.speed_mps);
+}
+
+#[test]
+fn the_flow_does_not_depend_on_the_order_nodes_are_processed_in() {
+    // Same-instant deliveries to different cores, processed in 20 shuffled node orders: every
+    // core sees the same inputs, so the trial is the same to the bit.
+    let w = world("u-corridor.toml");
+    let truth = TruthGrid::new(&w, 0.5);
+    let cfg = SimConfig { seed: 4, perception: PerceptionMode::Field, ..SimConfig::default() };
+    let (base, _) = run_mission(&w, &truth, &cfg, RunOptions::default());
+    assert!(base.success && base.replans > 0, "{base:?}");
+    for seed in 0..20 {
+        let permuted = SimConfig { permute_seed: Some(seed), ..cfg.clone() };
+        let (r, _) = run_mission(&w, &truth, &permuted, RunOptions::default());
+        assert_eq!(r, base, "node order from seed {seed}");
+    }
 }

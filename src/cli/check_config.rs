@@ -1,4 +1,6 @@
-//! `glide check-config FILE`: load and validate, print the verdict, start nothing.
+//! `glide check-config FILE`: load and validate, print the verdict, start nothing. The files
+//! the config names are checked as `glide run` would use them: the fleet file, and a UAV's
+//! MAVLink signing key (readable, not open to group or others, 32 bytes).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -15,7 +17,16 @@ pub(crate) struct Args {
 }
 
 pub(crate) fn main(args: Args) -> ExitCode {
-    match VehicleConfig::load(&args.file) {
+    let checked = VehicleConfig::load(&args.file).map_err(|e| e.to_string()).and_then(|cfg| {
+        let uav = cfg.role() != glide_runtime::config::Role::Ugv;
+        match (&cfg.autopilot.signing.key_path, uav) {
+            (Some(key), true) => glide_autopilot::signing::SigningKey::load(key)
+                .map(|_| cfg)
+                .map_err(|e| format!("{}: `autopilot.signing.key_path`: {e}", args.file.display())),
+            _ => Ok(cfg),
+        }
+    });
+    match checked {
         Ok(cfg) => {
             println!(
                 "{}: ok (fleet `{}`, vehicle `{}`, role {})",

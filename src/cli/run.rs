@@ -4,8 +4,7 @@
 //! SIGINT or SIGTERM; then stops every actor in reverse start order and exits 0. While the
 //! safe state is held it refuses to exit (the vehicle may be moving): `glide reset` first.
 //!
-//! The inter-vehicle link is, for now, the in-process hub (this vehicle alone on it): the
-//! Zenoh link with its durable outbox is a later issue and replaces it here.
+//! The inter-vehicle link is the in-process hub: this vehicle alone on it.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use glide_runtime::config::{load_toml, ConfigError};
+use glide_runtime::config::ConfigError;
 use glide_sim::mission::{run_mission, RunOptions};
 use glide_sim::svg::{render, Picture};
 use glide_sim::{PerceptionMode, Setting, SimConfig, TruthGrid, World};
@@ -46,11 +46,12 @@ pub(crate) struct Args {
     can_log: Option<PathBuf>,
 }
 
-/// Load the simulation config: `path`, else config/sim.toml if it exists, else defaults.
+/// Load the simulation config and the vehicle file it names: `path`, else config/sim.toml
+/// if it exists, else defaults (which are what config/ugv.toml states).
 pub(crate) fn load_sim_config(path: Option<&Path>) -> Result<SimConfig, ConfigError> {
     match path {
-        Some(p) => load_toml(p),
-        None if Path::new(DEFAULT_SIM_CONFIG).exists() => load_toml(Path::new(DEFAULT_SIM_CONFIG)),
+        Some(p) => SimConfig::load(p),
+        None if Path::new(DEFAULT_SIM_CONFIG).exists() => SimConfig::load(Path::new(DEFAULT_SIM_CONFIG)),
         None => Ok(SimConfig::default()),
     }
 }

@@ -99,18 +99,21 @@ pub(crate) fn main(args: Args) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// The human-readable report.
+/// The human-readable report: one line per actor, then the alarms. `DEPTH` is the mailbox
+/// depth; `COUNTERS` the actor's published counters as `name=value`, by name.
 fn table(s: &TreeStatus) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let _ = writeln!(out, "{}: {}", s.tree, s.mode);
     let w = s.actors.iter().map(|a| a.path.len()).max().unwrap_or(4).max(4);
+    let counters: Vec<String> = s.actors.iter().map(|a| counters_cell(&a.counters)).collect();
+    let cw = counters.iter().map(String::len).max().unwrap_or(0).max("COUNTERS".len());
     let _ = writeln!(
         out,
-        "{:w$}  {:16}  {:10}  {:>4}  {:>8}  {:>5}  {:>9}  LAST FAILURE",
-        "PATH", "KIND", "STATE", "INC", "RESTARTS", "LOST", "UPTIME_S"
+        "{:w$}  {:16}  {:10}  {:>4}  {:>8}  {:>5}  {:>5}  {:>9}  {:cw$}  LAST FAILURE",
+        "PATH", "KIND", "STATE", "INC", "RESTARTS", "LOST", "DEPTH", "UPTIME_S", "COUNTERS"
     );
-    for a in &s.actors {
+    for (a, counters) in s.actors.iter().zip(&counters) {
         let failure = a.last_failure.as_ref().map(|f| f.cause.as_str()).unwrap_or("-");
         // A process child shows the process it runs in: `process 4711`.
         let kind = match a.os_pid {
@@ -119,14 +122,16 @@ fn table(s: &TreeStatus) -> String {
         };
         let _ = writeln!(
             out,
-            "{:w$}  {:16}  {:10}  {:>4}  {:>8}  {:>5}  {:>9.1}  {}",
+            "{:w$}  {:16}  {:10}  {:>4}  {:>8}  {:>5}  {:>5}  {:>9.1}  {:cw$}  {}",
             a.path,
             kind,
             a.state.as_str(),
             a.incarnation,
             a.restarts,
             a.lost_messages,
+            a.mailbox_depth,
             a.uptime_s,
+            counters,
             failure
         );
     }
@@ -139,4 +144,77 @@ fn table(s: &TreeStatus) -> String {
         }
     }
     out
+}
+
+/// `name=value` pairs separated by commas (`-` when the actor publishes none).
+fn counters_cell(counters: &std::collections::BTreeMap<String, u64>) -> String {
+    if counters.is_empty() {
+        return "-".to_string();
+    }
+    counters.iter().map(|(name, value)| format!("{name}={value}")).collect::<Vec<_>>().join(",")
+}
+
+#[cfg(test)]
+mod tests {
+    use glide_runtime::supervisor::{ActorStatus, ChildState, Failure};
+
+    use super::*;
+
+    fn actor(path: &str, depth: u64, counters: &[(&str, u64)]) -> ActorStatus {
+        ActorStatus {
+            path: path.into(),
+            kind: "actor".into(),
+            restart: "permanent".into(),
+            state: ChildState::Running,
+            incarnation: 1,
+            restarts: 0,
+            lost_messages: 0,
+            refused_messages: 0,
+            mailbox_depth: depth,
+            counters: counters.iter().map(|(n, v)| (n.to_string(), *v)).collect(),
+            last_failure: None,
+            os_pid: None,
+            uptime_s: 12.0,
+        }
+    }
+
+    fn columns(line: &str) -> Vec<&str> {
+        line.split_whitespace().collect()
+    }
+
+    #[test]
+    fn status_table_shows_depth_and_counters() {
+        let mut failed = actor("ugv/tracking", 0, &[]);
+        failed.restarts = 1;
+        failed.incarnation = 2;
+        failed.last_failure = Some(Failure::now("probe told to panic"));
+        let s = TreeStatus {
+            tree: "ugv".into(),
+            mode: "running".into(),
+            actors: vec![
+                actor("ugv/ordering", 3, &[("recomputations", 3), ("legs", 12)]),
+                actor("ugv/planner", 0, &[]),
+                failed,
+            ],
+            alarms: vec![],
+        };
+        let text = table(&s);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "ugv: running");
+        assert_eq!(
+            columns(lines[1]),
+            ["PATH", "KIND", "STATE", "INC", "RESTARTS", "LOST", "DEPTH", "UPTIME_S", "COUNTERS", "LAST", "FAILURE"]
+        );
+        assert_eq!(
+            columns(lines[2]),
+            ["ugv/ordering", "actor", "running", "1", "0", "0", "3", "12.0", "legs=12,recomputations=3", "-"]
+        );
+        assert_eq!(columns(lines[3]), ["ugv/planner", "actor", "running", "1", "0", "0", "0", "12.0", "-", "-"]);
+        assert!(lines[4].ends_with("  -                         probe told to panic"), "{}", lines[4]);
+        // The columns line up: every row starts its counters where the header does.
+        let at = lines[1].find("COUNTERS").unwrap();
+        assert_eq!(lines[2].find("legs=12").unwrap(), at);
+        assert_eq!(&lines[3][at..at + 2], "- ");
+        assert_eq!(lines[5], "alarms: none");
+    }
 }

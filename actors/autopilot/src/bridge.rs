@@ -13,7 +13,7 @@ use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader};
 use nalgebra::Vector3;
 
 use glide_messages::wire::ScoutTask;
-use glide_runtime::config::Datum;
+use glide_params::Datum;
 
 use crate::clock::ClockSync;
 use crate::codec::{self, DropCounts, DropReason, Signer};

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// Everything the autopilot bridge needs.

@@ -1,6 +1,6 @@
 //! WGS84 to the fleet's ENU frame and back, through `map_3d` (ECEF-based, exact).
 
-use glide_runtime::config::Datum;
+use glide_params::Datum;
 use map_3d::Ellipsoid;
 use nalgebra::Vector3;
 

@@ -10,6 +10,7 @@
 
 #![warn(missing_docs, unreachable_pub)]
 
+#[cfg(feature = "shell")]
 pub mod actor;
 pub mod bridge;
 pub mod clock;
@@ -18,12 +19,14 @@ pub mod config;
 pub mod frames;
 pub mod geodesy;
 pub mod geofence;
+#[cfg(feature = "shell")]
 pub mod hold;
 pub mod link_state;
 pub mod offboard;
 pub mod series;
 pub mod signing;
 pub mod sim;
+#[cfg(feature = "shell")]
 pub mod supervision;
 pub mod telemetry;
 

@@ -16,7 +16,7 @@ use mavlink::dialects::common::{
 use mavlink::MavHeader;
 use nalgebra::{UnitQuaternion, Vector3};
 
-use glide_runtime::config::Datum;
+use glide_params::Datum;
 
 use crate::bridge::PX4_MAIN_MODE_OFFBOARD;
 use crate::codec::{self, Signer};

@@ -12,7 +12,7 @@ use glide_autopilot::clock::monotonic_us;
 use glide_autopilot::config::{AutopilotConfig, OffboardConfig, SigningSection};
 use glide_messages::wire::ScoutTask;
 use glide_messages::{Meta, Point2, VehicleId};
-use glide_runtime::config::Datum;
+use glide_params::Datum;
 use nalgebra::{UnitQuaternion, Vector3};
 use ractor::Actor;
 

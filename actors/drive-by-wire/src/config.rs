@@ -1,10 +1,10 @@
 //! `DriveByWireConfig`: the `[drive_by_wire]` section of a UGV's config.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// Drive-by-wire settings. Vehicle limits (speed, steering rate and acceleration, steering
-/// ratio) are not here: they come from [`glide_runtime::config::UgvParams`].
+/// ratio) are not here: they come from [`glide_params::UgvParams`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DriveByWireConfig {

@@ -19,7 +19,9 @@ pub mod config;
 pub mod core;
 
 pub use config::DriveByWireConfig;
+#[cfg(feature = "shell")]
 pub mod actor;
 pub mod bus;
+#[cfg(feature = "shell")]
 pub mod safe_state;
 pub mod sim_pacmod;

@@ -10,7 +10,7 @@ use glide_drive_by_wire::core::{DriveByWire, Mode, OperatorRequest};
 use glide_drive_by_wire::sim_pacmod::{SimPacmod, SimPacmodScript};
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 use ractor::{call, Actor, ActorProcessingErr, ActorRef, SupervisionEvent};
 
 #[tokio::test(start_paused = true)]

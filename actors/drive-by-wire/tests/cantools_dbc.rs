@@ -16,7 +16,7 @@ use glide_drive_by_wire::core::{DriveByWire, Mode, OperatorRequest};
 use glide_drive_by_wire::sim_pacmod::{SimPacmod, SimPacmodBus, SimPacmodScript};
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 fn workspace_root() -> PathBuf {
     let crate_dir = std::fs::canonicalize(env!("CARGO_MANIFEST_DIR")).expect("crate dir");

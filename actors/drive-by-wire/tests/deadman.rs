@@ -8,7 +8,7 @@ use glide_drive_by_wire::core::{Alarm, DriveByWire, HoldReason, Mode, OperatorRe
 use glide_drive_by_wire::sim_pacmod::{SimPacmod, SimPacmodBus, SimPacmodScript};
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 use tokio::time::{sleep, Instant};
 
 fn go(speed: f64) -> DbwMsg {

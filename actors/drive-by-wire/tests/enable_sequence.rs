@@ -1,12 +1,12 @@
 //! The enable sequence against a scripted PACMOD: ready, not ready, override, fault, stale
 //! reports, unknown firmware, supervisory enable.
 
-mod common;
+mod support;
 
-use common::{any_enabled, cmd, pedal, Rig};
 use glide_drive_by_wire::codec::{self, FirmwareVersion, Message};
 use glide_drive_by_wire::core::{Alarm, EngageRefusal, HoldReason, Mode, OperatorRequest};
 use glide_drive_by_wire::sim_pacmod::SimPacmodScript;
+use support::{any_enabled, cmd, pedal, Rig};
 
 #[test]
 fn ready_pacmod_engages_only_after_an_explicit_request() {
@@ -212,7 +212,7 @@ fn a_restarted_core_keeps_braking_an_enabled_pacmod_until_engaged_again() {
     // The actor died and restarted at once: a resumed core takes over.
     rig.core = glide_drive_by_wire::core::DriveByWire::resume(
         glide_drive_by_wire::DriveByWireConfig::default(),
-        glide_runtime::config::UgvParams::default(),
+        glide_params::UgvParams::default(),
         firmware,
     );
     rig.step(Some(cmd(1.0, 0.1)), None); // no reports seen yet by this core
@@ -236,7 +236,7 @@ fn a_restarted_core_starts_over_when_pacmod_is_no_longer_enabled() {
     let firmware = rig.core.firmware().expect("firmware known");
     rig.core = glide_drive_by_wire::core::DriveByWire::resume(
         glide_drive_by_wire::DriveByWireConfig::default(),
-        glide_runtime::config::UgvParams::default(),
+        glide_params::UgvParams::default(),
         firmware,
     );
     rig.steps(3, Some(cmd(1.0, 0.0)));
@@ -254,14 +254,14 @@ fn brake_hold_takes_over_an_enabled_pacmod_and_brakes() {
     let firmware = rig.core.firmware().expect("firmware");
     let core = glide_drive_by_wire::core::DriveByWire::resume(
         glide_drive_by_wire::DriveByWireConfig::default(),
-        glide_runtime::config::UgvParams::default(),
+        glide_params::UgvParams::default(),
         firmware,
     );
     // The tree stopped; the safe-state hook holds on its own thread with the same PACMOD.
     let mut hold = BrakeHold::new(rig.sim.clone(), core);
     let mut now = rig.now_us;
     for _ in 0..30 {
-        now += common::PERIOD_US;
+        now += support::PERIOD_US;
         assert!(hold.period(now) > 0, "the hold sent nothing");
     }
     let a = hold.bus_mut().actuators();

@@ -1,16 +1,16 @@
 //! Property: whatever the command sequence (NaN and infinity included) and whatever PACMOD
 //! reports, no frame the core emits exceeds a limit.
 
-mod common;
+mod support;
 
-use common::{Rig, PERIOD_US};
 use glide_drive_by_wire::codec::{self, Gear, Message, Pedal};
 use glide_drive_by_wire::core::OperatorRequest;
 use glide_drive_by_wire::sim_pacmod::SimPacmodScript;
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 use proptest::prelude::*;
+use support::{Rig, PERIOD_US};
 
 fn any_f64() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -148,7 +148,7 @@ proptest! {
 #[test]
 fn the_envelope_drives_steers_shifts_and_brakes_overspeed() {
     let mut rig = Rig::new(SimPacmodScript::default());
-    let go = common::cmd(1.0, 0.3);
+    let go = support::cmd(1.0, 0.3);
     rig.engage(Some(go));
     rig.steps(3, Some(go));
     assert_eq!(rig.sim.actuators().gear, Some(Gear::Forward), "did not shift out of park");
@@ -158,13 +158,13 @@ fn the_envelope_drives_steers_shifts_and_brakes_overspeed() {
     assert!(a.steering_wheel_rad > 0.0, "wheel did not turn: {a:?}");
     // Overspeed: above the 2 m/s cap, however much is asked.
     rig.sim.script.speed_mps = Some(2.5);
-    rig.steps(2, Some(common::cmd(10.0, 0.3)));
+    rig.steps(2, Some(support::cmd(10.0, 0.3)));
     let a = rig.sim.actuators();
     assert!(a.accel == 0.0 && a.brake > 0.0, "{a:?}");
     // Reverse: stop, brake, then shift.
     rig.sim.script.speed_mps = Some(0.0);
-    rig.steps(5, Some(common::cmd(-0.5, 0.0)));
+    rig.steps(5, Some(support::cmd(-0.5, 0.0)));
     assert_eq!(rig.sim.actuators().gear, Some(Gear::Reverse));
-    rig.steps(5, Some(common::cmd(-0.5, 0.0)));
+    rig.steps(5, Some(support::cmd(-0.5, 0.0)));
     assert!(rig.sim.actuators().accel > 0.0);
 }

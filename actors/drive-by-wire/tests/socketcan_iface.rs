@@ -14,7 +14,7 @@ use glide_drive_by_wire::core::{DriveByWire, Mode, OperatorRequest};
 use glide_drive_by_wire::sim_pacmod::{SimPacmod, SimPacmodScript};
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 use tokio::time::Instant;
 
 /// Serve `sim` on `bus`: apply every frame, send reports when due.

@@ -1,6 +1,6 @@
 //! `[heartbeat]`: how often the vehicle tells the fleet it is alive.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// The heartbeat actor's settings.

@@ -8,11 +8,15 @@
 
 mod config;
 pub mod core;
+#[cfg(feature = "shell")]
 mod safe_state;
+#[cfg(feature = "shell")]
 pub mod shell;
 mod state;
 
 pub use config::HeartbeatConfig;
+#[cfg(feature = "shell")]
 pub use safe_state::AnnounceSafeState;
+#[cfg(feature = "shell")]
 pub use shell::{child, HeartbeatActor, HeartbeatArgs, HeartbeatMsg, HeartbeatShared};
 pub use state::{StateBoard, StateSnapshot};

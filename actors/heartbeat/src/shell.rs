@@ -17,6 +17,9 @@ use crate::config::HeartbeatConfig;
 use crate::core::{HeartbeatCore, TreeHealth};
 use crate::state::StateBoard;
 
+/// The actor's name in its vehicle's tree.
+pub const CHILD_NAME: &str = "heartbeat";
+
 /// What survives the heartbeat's restarts.
 #[derive(Clone)]
 pub struct HeartbeatShared {
@@ -147,7 +150,7 @@ impl Actor for HeartbeatActor {
 
 /// The heartbeat's child spec: permanent, first in every role's tree.
 pub fn child(shared: HeartbeatShared) -> ChildSpec {
-    ChildSpec::new("heartbeat", RestartType::Permanent, move |ctx| {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         Ok((HeartbeatActor, HeartbeatArgs { shared: shared.clone(), tree: ctx.tree().clone() }))
     })
 }

@@ -1,48 +1,31 @@
-//! The thin actor shell around [`Mapper`]: inputs arrive in its mailbox, every change of
-//! the planning window goes out as a [`GridUpdate`] to a sink the tree wires up (the
-//! planner's mailbox in-process; the iceoryx2 grid service once the transport issue
-//! lands).
+//! The thin actor shell around [`MappingNode`]: inputs arrive in its mailbox, every change
+//! of the planning window goes out as a [`GridUpdate`] to a sink the tree wires up (the
+//! role's wiring: the planner, ordering, and the host's grid service through
+//! [`crate::grid_service`]).
+//!
+//! The shell is the node's clock: for each message it reads
+//! [`glide_runtime::clock::monotonic_us`] and hands the message to [`MappingNode::handle`]
+//! with it; it forwards what the node emits to the sink, and counts and logs the inputs the
+//! node rejects.
 
 use std::sync::Arc;
 
-use glide_messages::geometry::Pose2;
-use glide_messages::grid::GridGeometry;
-use glide_messages::local::MapChange;
-use glide_messages::wire::{ObservedArea, ObstacleReport};
+use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
-use crate::{LidarWindow, Mapper, MappingConfig};
+use crate::node::MappingNode;
+pub use crate::node::{GridUpdate, MappingMsg};
+use crate::MappingConfig;
 
-/// A published planning window: where it lies, its cells and what changed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GridUpdate {
-    /// Where the window lies.
-    pub geometry: GridGeometry,
-    /// The cell codes (shared, so fan-out to several readers copies nothing).
-    pub cells: Arc<[u8]>,
-    /// What changed since the previous update.
-    pub change: MapChange,
-}
+/// The actor's name in its vehicle's tree.
+pub const CHILD_NAME: &str = "mapping";
 
 /// Where grid updates go.
 pub type GridSink = Arc<dyn Fn(GridUpdate) + Send + Sync>;
 
-/// What the mapping actor accepts.
-#[derive(Debug)]
-pub enum MappingMsg {
-    /// A scout's obstacle report.
-    Obstacle(ObstacleReport),
-    /// A scout's observed footprint.
-    Observed(ObservedArea),
-    /// The LiDAR local window.
-    Lidar(LidarWindow),
-    /// The vehicle's pose: re-centres the window and publishes what changed.
-    Pose(Pose2),
-}
-
-/// The mapping actor (stateless value; the [`Mapper`] is its state).
+/// The mapping actor (stateless value; the [`MappingNode`] is its state).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct MappingActor;
 
@@ -58,7 +41,7 @@ pub struct MappingArgs {
 
 /// The actor's state.
 pub struct MappingState {
-    mapper: Mapper,
+    node: MappingNode,
     sink: GridSink,
     rejected: u64,
 }
@@ -73,7 +56,7 @@ impl Actor for MappingActor {
         _myself: ActorRef<Self::Msg>,
         args: MappingArgs,
     ) -> Result<MappingState, ActorProcessingErr> {
-        Ok(MappingState { mapper: Mapper::new(args.config, &args.ugv), sink: args.sink, rejected: 0 })
+        Ok(MappingState { node: MappingNode::new(args.config, &args.ugv), sink: args.sink, rejected: 0 })
     }
 
     async fn handle(
@@ -82,18 +65,9 @@ impl Actor for MappingActor {
         msg: MappingMsg,
         state: &mut MappingState,
     ) -> Result<(), ActorProcessingErr> {
-        let result = match msg {
-            MappingMsg::Obstacle(r) => state.mapper.add_obstacle_report(&r),
-            MappingMsg::Observed(a) => state.mapper.add_observed_area(&a),
-            MappingMsg::Lidar(w) => state.mapper.add_lidar(&w),
-            MappingMsg::Pose(p) => {
-                if let Some(change) = state.mapper.refresh(p.position()) {
-                    let view = state.mapper.view();
-                    (state.sink)(GridUpdate { geometry: view.geometry, cells: Arc::from(view.cells), change });
-                }
-                Ok(())
-            }
-        };
+        let now_us = monotonic_us();
+        let sink = &state.sink;
+        let result = state.node.handle(now_us, msg, &mut |update| sink(update));
         // Bad outside input is dropped and counted, never a reason to restart the map.
         if let Err(e) = result {
             state.rejected += 1;
@@ -105,7 +79,7 @@ impl Actor for MappingActor {
 
 /// The supervision child spec of the mapping actor (`"mapping"`, permanent).
 pub fn child(config: MappingConfig, ugv: UgvParams, sink: GridSink) -> ChildSpec {
-    ChildSpec::new("mapping", RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((MappingActor, MappingArgs { config: config.clone(), ugv: ugv.clone(), sink: sink.clone() }))
     })
 }
@@ -114,11 +88,12 @@ pub fn child(config: MappingConfig, ugv: UgvParams, sink: GridSink) -> ChildSpec
 mod tests {
     use std::sync::Mutex;
 
-    use glide_messages::geometry::Point2;
-    use glide_messages::grid::CellState;
-    use glide_messages::wire::{Meta, ObstacleClass, VehicleId};
+    use glide_messages::geometry::{Point2, Pose2};
+    use glide_messages::grid::{CellState, GridGeometry};
+    use glide_messages::wire::{Meta, ObstacleClass, ObstacleReport, VehicleId};
 
     use super::*;
+    use crate::LidarWindow;
 
     #[tokio::test]
     async fn inputs_then_pose_publish_one_update() {
@@ -155,6 +130,44 @@ mod tests {
         let u = &got[0];
         let (x, y) = u.geometry.cell_of(Point2::new(5.5, 0.0)).unwrap();
         assert_eq!(u.cells[u.geometry.index(x, y)], CellState::Occupied as u8);
+        assert!(u.change.new_obstacles);
+    }
+
+    #[tokio::test]
+    async fn blocked_areas_are_held_from_now_and_released_by_later_inputs() {
+        let got: Arc<Mutex<Vec<GridUpdate>>> = Arc::default();
+        let sink_got = got.clone();
+        let sink: GridSink = Arc::new(move |u| sink_got.lock().unwrap().push(u));
+        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), sink };
+        let (actor, handle) = Actor::spawn(None, MappingActor, args).await.unwrap();
+        let square = |cx: f64| {
+            vec![
+                Point2::new(cx - 1.0, -1.0),
+                Point2::new(cx + 1.0, -1.0),
+                Point2::new(cx + 1.0, 1.0),
+                Point2::new(cx - 1.0, 1.0),
+            ]
+        };
+        // Held for ever, held for no time (the next input's time releases it), and malformed.
+        actor.send_message(MappingMsg::Blocked { footprint: square(8.0), hold_us: u64::MAX }).unwrap();
+        actor.send_message(MappingMsg::Blocked { footprint: square(-8.0), hold_us: 0 }).unwrap();
+        actor.send_message(MappingMsg::Blocked { footprint: vec![Point2::new(f64::NAN, 0.0); 4], hold_us: 1 }).unwrap();
+        let g = GridGeometry { origin: Point2::new(-15.0, -15.0), resolution_m: 0.5, width: 60, height: 60 };
+        let free = LidarWindow { geometry: g, cells: vec![CellState::Free as u8; g.len()] };
+        for _ in 0..12 {
+            actor.send_message(MappingMsg::Lidar(free.clone())).unwrap();
+        }
+        actor.send_message(MappingMsg::Pose(Pose2::default())).unwrap();
+        actor.drain().unwrap();
+        handle.await.unwrap();
+        let got = got.lock().unwrap();
+        let u = got.last().expect("the pose publishes the window");
+        let at = |x: f64| {
+            let (cx, cy) = u.geometry.cell_of(Point2::new(x, 0.25)).unwrap();
+            CellState::from_byte(u.cells[u.geometry.index(cx, cy)])
+        };
+        assert_eq!(at(8.25), CellState::Occupied, "held through twelve all-free LiDAR windows");
+        assert_eq!(at(-7.75), CellState::Free, "released, then cleared by the LiDAR");
         assert!(u.change.new_obstacles);
     }
 }

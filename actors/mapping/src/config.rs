@@ -1,6 +1,6 @@
 //! The mapping section of a vehicle's config.
 
-use glide_runtime::config::{UgvParams, Validate, Validator};
+use glide_params::{UgvParams, Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// How the mission map accumulates evidence and how large the planning window is.
@@ -36,8 +36,9 @@ pub struct MappingConfig {
     pub occupied_above_log_odds: f64,
     /// A cell is free when its log-odds is below this.
     pub free_below_log_odds: f64,
-    /// Added to the vehicle's half-width when obstacles are dilated: aerial georeferencing
-    /// and the vehicle's own localisation error, metres.
+    /// Added to the vehicle's half-width when obstacles are dilated: aerial georeferencing,
+    /// the vehicle's own localisation error and the tracking error about the planned body
+    /// centre, metres (the lock-step ablation validates 0.5 m).
     pub localisation_margin_m: f64,
     /// Largest side of an accepted polygon's bounding box, metres; larger ones are rejected
     /// as malformed (a corrupt report must not make the mapper rasterise a continent).
@@ -57,7 +58,7 @@ impl Default for MappingConfig {
             max_log_odds: 3.5,
             occupied_above_log_odds: 0.0,
             free_below_log_odds: -0.4,
-            localisation_margin_m: 0.25,
+            localisation_margin_m: 0.5,
             max_polygon_extent_m: 500.0,
         }
     }

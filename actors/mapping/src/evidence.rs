@@ -1,6 +1,6 @@
 //! The per-cell evidence rules: clamped log-odds plus the source of the evidence.
 //!
-//! Three rules go beyond OctoMap's plain log-odds sum:
+//! Four rules go beyond OctoMap's plain log-odds sum:
 //!
 //! - **An obstacle observation discards accumulated free belief** before adding its hit
 //!   (`l = max(l, 0) + hit`): a cell seen free a hundred times must not need a dozen hits
@@ -19,6 +19,16 @@
 //!   coming (an obstacle that really appeared out of the LiDAR's view) still win: from
 //!   the clamped free belief, five frames of hit-and-footprint evidence (2.5 s at 2 Hz) mark
 //!   the cell occupied again, and a LiDAR hit always marks it at once.
+//! - **What immobilised the vehicle is held occupied**: the recovery watchdog's blocking
+//!   area is the vehicle's own evidence, and the strongest there is. [`Rules::block`] sets
+//!   the cell to the upper clamp, sets [`BLOCKED`] and [`LIDAR_OCCUPIED`] and drops
+//!   [`LIDAR_FREE`]. While [`BLOCKED`] is set no miss, LiDAR or aerial, changes the cell
+//!   (what stopped the cart may be invisible to the LiDAR: soft ground, a low step, a
+//!   gap), so it reads occupied; hits still apply. When the hold ends
+//!   ([`Rules::release`], driven by the mission map's hold list) the cell keeps its
+//!   log-odds and [`LIDAR_OCCUPIED`] and follows the rules above: aerial "free" leaves it,
+//!   LiDAR misses lower it (with the default config nine take it from the upper clamp
+//!   out of occupied, ten make it free).
 
 use glide_messages::grid::CellState;
 
@@ -29,6 +39,10 @@ pub const LIDAR_OCCUPIED: u8 = 1;
 /// Flag bit: the cell's free belief comes from LiDAR (set by a LiDAR miss that leaves it
 /// free; cleared by a LiDAR hit, or once aerial hits have made it occupied).
 pub const LIDAR_FREE: u8 = 2;
+
+/// Flag bit: the cell lies in a blocking area that is being held (set by [`Rules::block`],
+/// cleared by [`Rules::release`]); misses leave such a cell unchanged.
+pub const BLOCKED: u8 = 4;
 
 /// Where an observation comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,7 +105,7 @@ impl Rules {
             }
             return;
         }
-        if source == Source::Aerial && *flags & LIDAR_OCCUPIED != 0 {
+        if *flags & BLOCKED != 0 || (source == Source::Aerial && *flags & LIDAR_OCCUPIED != 0) {
             return;
         }
         *log_odds = (*log_odds + self.miss).max(self.min);
@@ -101,6 +115,18 @@ impl Rules {
         if source == Source::Lidar && *log_odds < self.free_below {
             *flags |= LIDAR_FREE;
         }
+    }
+
+    /// Mark a cell as blocking the vehicle: occupied at the upper clamp, [`BLOCKED`] and
+    /// [`LIDAR_OCCUPIED`] set, [`LIDAR_FREE`] cleared.
+    pub fn block(&self, log_odds: &mut f32, flags: &mut u8) {
+        *log_odds = self.max;
+        *flags = (*flags | BLOCKED | LIDAR_OCCUPIED) & !LIDAR_FREE;
+    }
+
+    /// End a cell's hold: clear [`BLOCKED`]; its log-odds and other flags stay as they are.
+    pub fn release(&self, flags: &mut u8) {
+        *flags &= !BLOCKED;
     }
 }
 
@@ -211,5 +237,39 @@ mod tests {
         }
         assert_eq!(r.state(l), CellState::Free);
         assert_eq!(f & LIDAR_OCCUPIED, 0);
+    }
+
+    #[test]
+    fn a_blocked_cell_ignores_every_miss_until_released() {
+        let r = rules();
+        let (mut l, mut f) = (0.0, 0);
+        for _ in 0..10 {
+            r.observe(&mut l, &mut f, false, Source::Lidar);
+        }
+        r.block(&mut l, &mut f);
+        assert_eq!((l, f), (3.5, BLOCKED | LIDAR_OCCUPIED));
+        for _ in 0..100 {
+            r.observe(&mut l, &mut f, false, Source::Lidar);
+            r.observe(&mut l, &mut f, false, Source::Aerial);
+        }
+        assert_eq!((l, r.state(l)), (3.5, CellState::Occupied));
+        // Hits still apply (here: already at the clamp).
+        r.observe(&mut l, &mut f, true, Source::Aerial);
+        r.observe(&mut l, &mut f, true, Source::Lidar);
+        assert_eq!((l, f), (3.5, BLOCKED | LIDAR_OCCUPIED));
+        r.release(&mut f);
+        assert_eq!((r.state(l), f), (CellState::Occupied, LIDAR_OCCUPIED));
+        // Released, it is the vehicle's own obstacle evidence: aerial free leaves it ...
+        for _ in 0..50 {
+            r.observe(&mut l, &mut f, false, Source::Aerial);
+        }
+        assert_eq!(r.state(l), CellState::Occupied);
+        // ... and LiDAR misses clear it: nine leave occupied, ten read free.
+        for _ in 0..9 {
+            r.observe(&mut l, &mut f, false, Source::Lidar);
+        }
+        assert_eq!((r.state(l), f), (CellState::Unknown, 0));
+        r.observe(&mut l, &mut f, false, Source::Lidar);
+        assert_eq!((r.state(l), f), (CellState::Free, LIDAR_FREE));
     }
 }

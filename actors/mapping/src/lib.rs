@@ -1,4 +1,4 @@
-//! The ground vehicle's persistent traversability map (DESIGN.md §1, issue 5).
+//! The ground vehicle's persistent traversability map (DESIGN.md §1).
 //!
 //! The pure core, called directly by the lock-step simulator and the benchmarks:
 //!
@@ -11,22 +11,33 @@
 //!   config), centred on the ego vehicle, as a [`glide_messages::grid::GridView`]-compatible
 //!   byte buffer in which every occupied cell is dilated by the vehicle's half-width plus the
 //!   localisation margin, so the planner may check the centre line of its motions only.
-//! - [`Mapper`]: both together, the object the actor shell and the simulator drive.
+//! - [`Mapper`]: both together.
+//! - [`node::MappingNode`]: the mapper driven one message at a time with the time it is
+//!   handled at (advance, apply, publish the window on a pose when it changed): the step
+//!   function the actor shell and the lock-step simulator both call.
 //!
-//! [`actor`] is the thin ractor shell (the only module that imports ractor).
+//! [`actor`] is the thin ractor shell around the node (the only module that imports ractor
+//! or reads a clock); [`grid_service`] copies each window into the host's iceoryx2 grid
+//! service for other processes.
 //!
 //! Inputs are [`glide_messages::wire::ObstacleReport`] polygons, [`glide_messages::wire::ObservedArea`]
-//! footprints and the LiDAR local window ([`LidarWindow`]).
+//! footprints, the LiDAR local window ([`LidarWindow`]) and the recovery watchdog's blocking
+//! areas ([`Mapper::add_blocked`]: held occupied for a given time, which the core takes as
+//! input and never reads from a clock).
 
 #![warn(missing_docs, unreachable_pub)]
 
+#[cfg(feature = "shell")]
 pub mod actor;
 mod config;
 mod error;
 pub mod evidence;
+#[cfg(feature = "shell")]
+pub mod grid_service;
 mod lidar;
 mod map;
 mod mapper;
+pub mod node;
 pub mod raster;
 mod tile;
 mod window;

@@ -6,7 +6,7 @@ use glide_messages::geometry::Point2;
 use glide_messages::grid::CellState;
 use glide_messages::wire::{ObservedArea, ObstacleReport};
 
-use crate::evidence::{Rules, Source, LIDAR_OCCUPIED};
+use crate::evidence::{Rules, Source, BLOCKED, LIDAR_OCCUPIED};
 use crate::raster::{bounds, edge_cells, fill_spans, validate_polygon};
 use crate::tile::{split, Tile};
 use crate::{CellIndex, LidarWindow, MapInputError, MappingConfig, TILE_CELLS};
@@ -59,9 +59,21 @@ impl CellRect {
     }
 }
 
+/// A blocking area being held: the cells it covers, as inclusive row spans
+/// `(row, first_col, last_col)`, and the time its hold ends.
+#[derive(Debug, Clone)]
+struct Hold {
+    until_us: u64,
+    spans: Vec<(i32, i32, i32)>,
+}
+
 /// The mission map. Grows without bound as evidence arrives (one 64 x 64 tile per touched
 /// block, about 24 KiB each), and remembers which cells changed state since the planning
 /// window last read it.
+///
+/// Blocking areas ([`MissionMap::add_blocked`]) are held in a short list beside the tiles;
+/// the map never reads a clock, time reaches it as the `now_us` of
+/// [`MissionMap::add_blocked`] and [`MissionMap::advance`].
 #[derive(Debug, Clone)]
 pub struct MissionMap {
     resolution_m: f64,
@@ -72,6 +84,9 @@ pub struct MissionMap {
     new_obstacles: bool,
     xs: Vec<f64>,
     mark: Vec<bool>,
+    holds: Vec<Hold>,
+    /// The earliest `until_us` in `holds`; `u64::MAX` when nothing is held.
+    next_release_us: u64,
 }
 
 impl MissionMap {
@@ -86,6 +101,8 @@ impl MissionMap {
             new_obstacles: false,
             xs: Vec::new(),
             mark: Vec::new(),
+            holds: Vec::new(),
+            next_release_us: u64::MAX,
         }
     }
 
@@ -125,6 +142,18 @@ impl MissionMap {
     pub fn lidar_occupied(&self, c: CellIndex) -> bool {
         let (key, local) = split(c);
         self.tiles.get(&key).is_some_and(|t| t.flags[local] & LIDAR_OCCUPIED != 0)
+    }
+
+    /// True while the cell lies in a held blocking area ([`MissionMap::add_blocked`]).
+    pub fn blocked(&self, c: CellIndex) -> bool {
+        let (key, local) = split(c);
+        self.tiles.get(&key).is_some_and(|t| t.flags[local] & BLOCKED != 0)
+    }
+
+    /// When the earliest hold ends (the first `now_us` at which [`MissionMap::advance`]
+    /// releases something); `None` when nothing is held.
+    pub fn next_release_us(&self) -> Option<u64> {
+        (!self.holds.is_empty()).then_some(self.next_release_us)
     }
 
     /// Number of tiles allocated so far.
@@ -224,6 +253,60 @@ impl MissionMap {
         Ok(())
     }
 
+    /// Add a blocking area, the footprint of what immobilised the vehicle: every cell whose
+    /// centre lies inside the polygon becomes occupied at once (the upper log-odds clamp)
+    /// and is held so until `now_us + hold_us` (saturating): while held no miss lowers it,
+    /// hits still apply ([`crate::evidence`]). The polygon is validated like the other
+    /// polygon inputs; a rejected one changes nothing.
+    ///
+    /// Time first moves to `now_us` ([`MissionMap::advance`]). The covered cells are always
+    /// reported as changed with new obstacles, even those that were occupied already: being
+    /// stuck there is news to the planner. A polygon that covers no cell centre holds nothing.
+    pub fn add_blocked(&mut self, poly: &[Point2], now_us: u64, hold_us: u64) -> Result<(), MapInputError> {
+        validate_polygon(poly, self.max_extent_m)?;
+        self.advance(now_us);
+        let mut xs = std::mem::take(&mut self.xs);
+        let mut spans = Vec::new();
+        fill_spans(poly, self.resolution_m, &mut xs, |row, a, b| spans.push((row, a, b)));
+        self.xs = xs;
+        if spans.is_empty() {
+            return Ok(());
+        }
+        let rules = self.rules;
+        for &(row, a, b) in &spans {
+            self.update_span(row, a, b, |l, f| rules.block(l, f));
+            self.dirty = self.dirty.union(CellRect { x0: a, y0: row, x1: b + 1, y1: row + 1 });
+        }
+        self.new_obstacles = true;
+        let until_us = now_us.saturating_add(hold_us);
+        self.next_release_us = self.next_release_us.min(until_us);
+        self.holds.push(Hold { until_us, spans });
+        Ok(())
+    }
+
+    /// Move time to `now_us`: release every hold that ends at or before it. Released cells
+    /// lose [`BLOCKED`] (unless another hold still covers them) and keep their log-odds, so
+    /// they stay occupied until misses lower them; no cell changes state here. Costs one
+    /// comparison while nothing is due; a `now_us` earlier than a previous one releases
+    /// nothing.
+    pub fn advance(&mut self, now_us: u64) {
+        if now_us < self.next_release_us {
+            return;
+        }
+        let (done, kept): (Vec<Hold>, Vec<Hold>) =
+            std::mem::take(&mut self.holds).into_iter().partition(|h| h.until_us <= now_us);
+        let rules = self.rules;
+        for h in &done {
+            self.update_flags(&h.spans, |f| rules.release(f));
+        }
+        // Cells where a released hold overlapped one still held keep their flag.
+        for h in &kept {
+            self.update_flags(&h.spans, |f| *f |= BLOCKED);
+        }
+        self.next_release_us = kept.iter().map(|h| h.until_us).min().unwrap_or(u64::MAX);
+        self.holds = kept;
+    }
+
     /// The cells that changed state since the last call, and whether any became occupied;
     /// `None` when nothing changed.
     pub fn take_changes(&mut self) -> Option<(CellRect, bool)> {
@@ -256,6 +339,25 @@ impl MissionMap {
     }
 
     fn observe_span(&mut self, row: i32, c0: i32, c1: i32, occupied: bool, source: Source) {
+        let rules = self.rules;
+        self.update_span(row, c0, c1, |l, f| rules.observe(l, f, occupied, source));
+    }
+
+    /// Change the flags of the existing cells of `spans`; states stay as they are.
+    fn update_flags(&mut self, spans: &[(i32, i32, i32)], mut f: impl FnMut(&mut u8)) {
+        for &(row, c0, c1) in spans {
+            for col in c0..=c1 {
+                let (key, local) = split((col, row));
+                if let Some(tile) = self.tiles.get_mut(&key) {
+                    f(&mut tile.flags[local]);
+                }
+            }
+        }
+    }
+
+    /// Apply `update` to the log-odds and flags of cells `c0..=c1` of `row`, creating tiles
+    /// as needed, and record the cells whose state changed.
+    fn update_span(&mut self, row: i32, c0: i32, c1: i32, mut update: impl FnMut(&mut f32, &mut u8)) {
         // Cells this far out come only from a direct `observe` call with a wild index;
         // ignoring them keeps the tile arithmetic below far from overflow.
         const LIMIT: i32 = i32::MAX / 4;
@@ -271,7 +373,7 @@ impl MissionMap {
             let (mut first, mut last) = (i32::MAX, i32::MIN);
             for k in 0..=(seg_end - col) as usize {
                 let i = local + k;
-                self.rules.observe(&mut tile.log_odds[i], &mut tile.flags[i], occupied, source);
+                update(&mut tile.log_odds[i], &mut tile.flags[i]);
                 let s = self.rules.state(tile.log_odds[i]) as u8;
                 if s != tile.state[i] {
                     tile.state[i] = s;

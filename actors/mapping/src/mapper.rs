@@ -4,12 +4,17 @@ use glide_messages::geometry::Point2;
 use glide_messages::grid::GridView;
 use glide_messages::local::MapChange;
 use glide_messages::wire::{ObservedArea, ObstacleReport};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::{LidarWindow, MapInputError, MappingConfig, MissionMap, PlanningWindow};
 
 /// The mission map and its planning window. Feed it inputs in any order, then call
 /// [`Mapper::refresh`] with the vehicle's position to get the window and a change notice.
+///
+/// It never reads a clock: time enters as the `now_us` of [`Mapper::add_blocked`] and
+/// [`Mapper::advance`] (the vehicle's monotonic microseconds; the actor shell passes
+/// `glide_runtime::clock::monotonic_us()` and advances before every input, the lock-step
+/// simulator passes simulated time). Only blocking-area holds depend on time.
 #[derive(Debug, Clone)]
 pub struct Mapper {
     config: MappingConfig,
@@ -44,6 +49,20 @@ impl Mapper {
     /// Add the LiDAR local window.
     pub fn add_lidar(&mut self, window: &LidarWindow) -> Result<(), MapInputError> {
         self.map.add_lidar(window)
+    }
+
+    /// Add the area that immobilised the vehicle (the recovery watchdog's blocking area, as a
+    /// polygon): the cells whose centre lies inside become occupied at once and stay so,
+    /// whatever misses arrive, until `now_us + hold_us`; see [`MissionMap::add_blocked`].
+    /// The next [`Mapper::refresh`] reports them with `new_obstacles` set.
+    pub fn add_blocked(&mut self, footprint: &[Point2], now_us: u64, hold_us: u64) -> Result<(), MapInputError> {
+        self.map.add_blocked(footprint, now_us, hold_us)
+    }
+
+    /// Move time to `now_us`, releasing the holds that end at or before it; see
+    /// [`MissionMap::advance`]. One comparison while no hold is due.
+    pub fn advance(&mut self, now_us: u64) {
+        self.map.advance(now_us);
     }
 
     /// Update the planning window for the vehicle at `ego`; `None` when it did not change.

@@ -1,26 +1,16 @@
 //! The planning window against the mission map: dilation, change boxes, scrolling,
 //! evidence sources.
 
+mod support;
+
 use glide_mapping::evidence::Source;
 use glide_mapping::{LidarWindow, Mapper, MappingConfig, PlanningWindow};
 use glide_messages::geometry::Point2;
 use glide_messages::grid::{CellState, GridGeometry};
-use glide_messages::wire::{Meta, ObservedArea, ObstacleClass, ObstacleReport, VehicleId};
-use glide_runtime::config::UgvParams;
+use glide_messages::wire::{ObservedArea, ObstacleClass, ObstacleReport};
+use glide_params::UgvParams;
 use proptest::prelude::*;
-
-fn square(cx: f64, cy: f64, half: f64) -> Vec<Point2> {
-    vec![
-        Point2::new(cx - half, cy - half),
-        Point2::new(cx + half, cy - half),
-        Point2::new(cx + half, cy + half),
-        Point2::new(cx - half, cy + half),
-    ]
-}
-
-fn meta() -> Meta {
-    Meta { source: VehicleId(3), boot_epoch: 1, seq: 1, stamp_us: 0 }
-}
+use support::{meta, square};
 
 fn report(poly: Vec<Point2>) -> ObstacleReport {
     ObstacleReport { meta: meta(), footprint: poly, class: ObstacleClass::Wall, confidence: 1.0 }
@@ -43,20 +33,22 @@ fn window_is_centred_and_obstacles_are_dilated() {
     assert_eq!((g.width, g.height), (300, 300));
     assert!((g.origin.x + 75.0).abs() < 1e-9 && (g.origin.y + 75.0).abs() < 1e-9);
 
-    // A 0.2 m post at (10.25, 0.25): one map cell. Dilation radius 0.75 + 0.25 = 1 m.
+    // A 0.2 m post at (10.25, 0.25): one map cell. Dilation radius 0.75 + 0.5 = 1.25 m: the
+    // disc holds every cell whose centre lies within 1.25 m + half a cell = 1.5 m.
     m.add_obstacle_report(&report(square(10.25, 0.25, 0.1))).unwrap();
     let change = m.refresh(Point2::new(0.1, 0.1)).expect("a new obstacle changes the window");
     assert!(change.new_obstacles);
     let v = m.view();
     assert_eq!(v.state_at(Point2::new(10.25, 0.25)), CellState::Occupied);
-    assert_eq!(v.state_at(Point2::new(11.25, 0.25)), CellState::Occupied, "1 m away: inside the dilation");
-    assert_eq!(v.state_at(Point2::new(10.25, 1.25)), CellState::Occupied);
-    assert_eq!(v.state_at(Point2::new(11.75, 0.25)), CellState::Unknown, "1.5 m away: outside");
-    assert_eq!(v.state_at(Point2::new(11.25, 1.25)), CellState::Unknown, "1.41 m diagonal: outside");
+    assert_eq!(v.state_at(Point2::new(11.75, 0.25)), CellState::Occupied, "1.5 m away: inside the dilation");
+    assert_eq!(v.state_at(Point2::new(10.25, 1.75)), CellState::Occupied);
+    assert_eq!(v.state_at(Point2::new(11.25, 1.25)), CellState::Occupied, "1.41 m diagonal: inside");
+    assert_eq!(v.state_at(Point2::new(12.25, 0.25)), CellState::Unknown, "2 m away: outside");
+    assert_eq!(v.state_at(Point2::new(11.75, 0.75)), CellState::Unknown, "1.58 m diagonal: outside");
     // The change box holds every cell that changed.
     let (cx, cy) = v.geometry.cell_of(Point2::new(10.25, 0.25)).unwrap();
-    for dx in -3i32..=3 {
-        for dy in -3i32..=3 {
+    for dx in -4i32..=4 {
+        for dy in -4i32..=4 {
             let (x, y) = ((cx as i32 + dx) as u32, (cy as i32 + dy) as u32);
             if v.state(x, y) == CellState::Occupied {
                 assert!(change.changed.contains(x, y), "({x}, {y}) changed outside {:?}", change.changed);
@@ -167,6 +159,8 @@ enum Input {
     Obstacle(f64, f64, f64),
     Free(f64, f64, f64),
     Lidar(f64, f64, bool),
+    Blocked(f64, f64, f64, u64),
+    Advance(u64),
     Move(f64, f64),
 }
 
@@ -175,6 +169,9 @@ fn input() -> impl Strategy<Value = Input> {
         (-30.0..30.0f64, -30.0..30.0f64, 0.1..4.0f64).prop_map(|(x, y, h)| Input::Obstacle(x, y, h)),
         (-30.0..30.0f64, -30.0..30.0f64, 1.0..25.0f64).prop_map(|(x, y, h)| Input::Free(x, y, h)),
         (-30.0..30.0f64, -30.0..30.0f64, any::<bool>()).prop_map(|(x, y, o)| Input::Lidar(x, y, o)),
+        (-30.0..30.0f64, -30.0..30.0f64, 0.1..3.0f64, 0..5_000_000u64)
+            .prop_map(|(x, y, h, hold)| Input::Blocked(x, y, h, hold)),
+        (0..2_000_000u64).prop_map(Input::Advance),
         (-8.0..8.0f64, -8.0..8.0f64).prop_map(|(x, y)| Input::Move(x, y)),
     ]
 }
@@ -189,6 +186,7 @@ proptest! {
         let ugv = UgvParams::default();
         let mut m = Mapper::new(cfg.clone(), &ugv);
         let mut ego = Point2::default();
+        let mut now = 0u64;
         m.refresh(ego);
         for i in inputs {
             match i {
@@ -197,6 +195,11 @@ proptest! {
                 Input::Lidar(x, y, o) => {
                     let c = m.map().cell_of(Point2::new(x, y));
                     m.map_mut().observe(c, o, Source::Lidar);
+                }
+                Input::Blocked(x, y, h, hold) => m.add_blocked(&square(x, y, h), now, hold).unwrap(),
+                Input::Advance(dt) => {
+                    now += dt;
+                    m.advance(now);
                 }
                 Input::Move(dx, dy) => ego = Point2::new(ego.x + dx, ego.y + dy),
             }
@@ -238,8 +241,10 @@ proptest! {
         for p in polys {
             let pts: Vec<Point2> = p.into_iter().map(|(x, y)| Point2::new(x, y)).collect();
             let _ = m.add_obstacle_report(&report(pts.clone()));
+            let _ = m.add_blocked(&pts, 0, 1_000_000);
             let _ = m.add_observed_area(&area(pts));
         }
+        m.advance(u64::MAX);
         let g = GridGeometry { origin: Point2::new(origin.0, origin.1), resolution_m: 0.5, width: 8, height: 8 };
         let mut scan = LidarWindow::new(g);
         scan.set(3, 3, CellState::Occupied);

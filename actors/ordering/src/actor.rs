@@ -1,68 +1,26 @@
-//! The thin actor shell: keeps the latest window, pose and victim list, brings the order up
-//! to date on each input, and hands every changed order to a sink the tree wires up (the
-//! planner's target, scout tasking's extension). Arrivals reported by tracking remove the
-//! reached victim.
+//! The thin actor shell around [`OrderingNode`]: inputs arrive in its mailbox, each is
+//! handed to [`OrderingNode::handle`] with the vehicle's monotonic clock
+//! ([`glide_runtime::clock::monotonic_us`]), and every changed order the node emits goes to
+//! a sink the tree wires up (the planner's target, scout tasking's extension). After each
+//! input the shell publishes how many matrices have been computed (for `glide status`).
 
+use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::Arc;
 
-use glide_messages::grid::{GridGeometry, GridView};
-use glide_messages::{Point2, Pose2};
+use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::config::OrderingConfig;
-use crate::core::Ordering;
-use crate::solve::VisitOrder;
+use crate::node::OrderingNode;
 
-/// A changed order with the victims it indexes into.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OrderUpdate {
-    /// The victims still to reach.
-    pub victims: Vec<Point2>,
-    /// Their order.
-    pub order: VisitOrder,
-}
-
-impl OrderUpdate {
-    /// The victim to drive to now (the planner's target).
-    pub fn first_victim(&self) -> Option<Point2> {
-        self.order.first().map(|i| self.victims[i])
-    }
-
-    /// The victim after it (scout tasking's extension).
-    pub fn second_victim(&self) -> Option<Point2> {
-        self.order.second().map(|i| self.victims[i])
-    }
-}
+/// The actor's name in its vehicle's tree.
+pub const CHILD_NAME: &str = "ordering";
+pub use crate::node::{OrderUpdate, OrderingMsg};
 
 /// Where changed orders go.
 pub type OrderSink = Arc<dyn Fn(OrderUpdate) + Send + Sync>;
-
-/// What the ordering actor accepts.
-#[derive(Debug)]
-pub enum OrderingMsg {
-    /// A new planning window.
-    Map {
-        /// Grid sequence number (a change triggers the map-change rule).
-        seq: u64,
-        /// Where it lies.
-        geometry: GridGeometry,
-        /// One byte per cell.
-        cells: Arc<[u8]>,
-    },
-    /// The vehicle's pose.
-    Pose(Pose2),
-    /// The victims known so far (replaces the list; reached ones are removed here).
-    Victims(Vec<Point2>),
-    /// Tracking reached this goal: the victim nearest to it (within `max_m`) is done.
-    Arrived {
-        /// The goal reached.
-        goal: Point2,
-        /// How far the victim may be from it, metres.
-        max_m: f64,
-    },
-}
 
 /// The actor.
 #[derive(Debug, Clone, Copy, Default)]
@@ -76,30 +34,18 @@ pub struct OrderingArgs {
     pub ugv: UgvParams,
     /// Where changed orders go.
     pub sink: OrderSink,
+    /// Where the shell publishes the number of matrix computations after each update:
+    /// the total over every incarnation that was given this counter.
+    pub recomputations: Arc<AtomicU64>,
 }
 
 /// The running incarnation's state.
 pub struct OrderingState {
-    ordering: Ordering,
+    node: OrderingNode,
     sink: OrderSink,
-    map: Option<(u64, GridGeometry, Arc<[u8]>)>,
-    pose: Option<Pose2>,
-    victims: Vec<Point2>,
-    reached: Vec<Point2>,
-}
-
-impl OrderingState {
-    fn refresh(&mut self) {
-        let (Some((seq, geometry, cells)), Some(pose)) = (&self.map, self.pose) else { return };
-        let Some(view) = GridView::new(*geometry, cells) else { return };
-        // Reached victims stay reached when the mapper refines their positions a little.
-        let same = self.ordering.config().victim_moved_m.max(1e-6);
-        let remaining: Vec<Point2> =
-            self.victims.iter().copied().filter(|v| !self.reached.iter().any(|r| r.distance(*v) <= same)).collect();
-        if let Some(order) = self.ordering.update(&view, *seq, pose.position(), &remaining) {
-            (self.sink)(OrderUpdate { victims: remaining, order: order.clone() });
-        }
-    }
+    recomputations: Arc<AtomicU64>,
+    /// The counter's value when this incarnation started.
+    recomputations_before: u64,
 }
 
 impl Actor for OrderingActor {
@@ -112,13 +58,12 @@ impl Actor for OrderingActor {
         _myself: ActorRef<OrderingMsg>,
         args: OrderingArgs,
     ) -> Result<OrderingState, ActorProcessingErr> {
+        let recomputations_before = args.recomputations.load(AtomicOrdering::Relaxed);
         Ok(OrderingState {
-            ordering: Ordering::new(args.config, &args.ugv),
+            node: OrderingNode::new(args.config, &args.ugv),
             sink: args.sink,
-            map: None,
-            pose: None,
-            victims: Vec::new(),
-            reached: Vec::new(),
+            recomputations: args.recomputations,
+            recomputations_before,
         })
     }
 
@@ -128,38 +73,31 @@ impl Actor for OrderingActor {
         msg: OrderingMsg,
         st: &mut OrderingState,
     ) -> Result<(), ActorProcessingErr> {
-        match msg {
-            OrderingMsg::Map { seq, geometry, cells } => st.map = Some((seq, geometry, cells)),
-            // The pose alone never triggers a recompute (see `Ordering::recompute_reason`);
-            // it is used at the next map or victim change.
-            OrderingMsg::Pose(p) => {
-                st.pose = Some(p);
-                if st.ordering.order().is_some() {
-                    return Ok(());
-                }
-            }
-            OrderingMsg::Victims(v) => st.victims = v,
-            OrderingMsg::Arrived { goal, max_m } => {
-                let nearest = st
-                    .victims
-                    .iter()
-                    .filter(|v| !st.reached.contains(v))
-                    .min_by(|a, b| a.distance(goal).total_cmp(&b.distance(goal)))
-                    .copied();
-                if let Some(v) = nearest.filter(|v| v.distance(goal) <= max_m) {
-                    st.reached.push(v);
-                }
-            }
+        let now_us = monotonic_us();
+        // The node emits at most one order per input; the count is published before it.
+        let mut update = None;
+        st.node.handle(now_us, msg, &mut |u| update = Some(u));
+        st.recomputations.store(st.recomputations_before + st.node.recomputations(), AtomicOrdering::Relaxed);
+        if let Some(update) = update {
+            (st.sink)(update);
         }
-        st.refresh();
         Ok(())
     }
 }
 
 /// The child spec: permanent. A restart forgets reached victims; the tree should resend
-/// the remaining list.
-pub fn child(config: OrderingConfig, ugv: UgvParams, sink: OrderSink) -> ChildSpec {
-    ChildSpec::new("ordering", RestartType::Permanent, move |_ctx| {
-        Ok((OrderingActor, OrderingArgs { config: config.clone(), ugv: ugv.clone(), sink: sink.clone() }))
+/// the remaining list. `recomputations` receives the number of matrix computations after
+/// each update, counted across restarts.
+pub fn child(config: OrderingConfig, ugv: UgvParams, sink: OrderSink, recomputations: Arc<AtomicU64>) -> ChildSpec {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
+        Ok((
+            OrderingActor,
+            OrderingArgs {
+                config: config.clone(),
+                ugv: ugv.clone(),
+                sink: sink.clone(),
+                recomputations: recomputations.clone(),
+            },
+        ))
     })
 }

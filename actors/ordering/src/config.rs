@@ -1,6 +1,6 @@
 //! The ordering section of the UGV config.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// What "total time" means when choosing the visiting order.
@@ -33,6 +33,10 @@ pub struct OrderingConfig {
     pub victim_moved_m: f64,
     /// Most improvement passes of the heuristic's local search.
     pub max_local_search_passes: u32,
+    /// Shortest interval between two recomputations a map change triggers, seconds: a
+    /// triggering change inside it waits until it has passed. Victim changes recompute at
+    /// once.
+    pub min_recompute_s: f64,
 }
 
 impl Default for OrderingConfig {
@@ -43,6 +47,7 @@ impl Default for OrderingConfig {
             matrix_tolerance_s: 2.0,
             victim_moved_m: 1.0,
             max_local_search_passes: 50,
+            min_recompute_s: 2.0,
         }
     }
 }
@@ -61,6 +66,7 @@ impl Validate for OrderingConfig {
         v.range("matrix_tolerance_s", self.matrix_tolerance_s, 0.0, 600.0);
         v.range("victim_moved_m", self.victim_moved_m, 0.0, 100.0);
         v.check("max_local_search_passes", self.max_local_search_passes >= 1, "expected at least 1 pass");
+        v.range("min_recompute_s", self.min_recompute_s, 0.0, 600.0);
     }
 }
 
@@ -86,8 +92,15 @@ mod tests {
 
     #[test]
     fn out_of_range_values_are_reported() {
-        let c = OrderingConfig { exact_max_victims: 20, matrix_tolerance_s: f64::NAN, ..Default::default() };
+        let c = OrderingConfig {
+            exact_max_victims: 20,
+            matrix_tolerance_s: f64::NAN,
+            min_recompute_s: 601.0,
+            ..Default::default()
+        };
         let keys: Vec<String> = problems(&c).into_iter().map(|p| p.0).collect();
-        assert_eq!(keys, vec!["exact_max_victims", "matrix_tolerance_s"]);
+        assert_eq!(keys, vec!["exact_max_victims", "matrix_tolerance_s", "min_recompute_s"]);
+        assert_eq!(problems(&OrderingConfig { min_recompute_s: -0.1, ..Default::default() }).len(), 1);
+        assert!(problems(&OrderingConfig { min_recompute_s: 0.0, ..Default::default() }).is_empty());
     }
 }

@@ -21,6 +21,18 @@ use glide_messages::Point2;
 /// Travel time of a cell nobody reached.
 pub const UNREACHED: f64 = f64::INFINITY;
 
+/// Where the shortest path to a point leaves the field's cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Arrival {
+    /// Nowhere: the point is unreachable.
+    Unreached,
+    /// It does not touch the grid: a straight line from a source outside the window.
+    Direct,
+    /// At this cell, then on to the point (its own cell, a neighbour of an occupied one,
+    /// or a boundary cell for a point outside).
+    Cell(u32, u32),
+}
+
 /// Eight neighbours: (dx, dy, diagonal).
 const NEIGHBOURS: [(i32, i32, bool); 8] = [
     (1, 0, false),
@@ -158,39 +170,124 @@ impl DistanceField {
     /// cell plus the straight line, or the straight line from an outside source when it
     /// does not cross the window.
     pub fn time_to(&self, p: Point2) -> f64 {
+        self.arrival(p).0
+    }
+
+    /// The time to `p` and where its shortest path leaves the grid's cells (see
+    /// [`DistanceField::time_to`]).
+    fn arrival(&self, p: Point2) -> (f64, Arrival) {
         let g = self.geometry;
         if !p.is_finite() || g.is_empty() || self.time_s.len() != g.len() {
-            return UNREACHED;
+            return (UNREACHED, Arrival::Unreached);
         }
         if let Some((x, y)) = g.cell_of(p) {
             let own = self.cell_time_s(x, y);
             if own.is_finite() {
-                return own;
+                return (own, Arrival::Cell(x, y));
             }
             let step = g.resolution_m / self.speed_mps;
-            let mut best = UNREACHED;
+            let mut best = (UNREACHED, Arrival::Unreached);
             for (dx, dy, diagonal) in NEIGHBOURS {
                 let (nx, ny) = (x as i64 + dx as i64, y as i64 + dy as i64);
                 if nx < 0 || ny < 0 {
                     continue;
                 }
-                let t = self.cell_time_s(nx as u32, ny as u32)
-                    + if diagonal { step * std::f64::consts::SQRT_2 } else { step };
-                best = best.min(t);
+                let (nx, ny) = (nx as u32, ny as u32);
+                let t = self.cell_time_s(nx, ny) + if diagonal { step * std::f64::consts::SQRT_2 } else { step };
+                if t < best.0 {
+                    best = (t, Arrival::Cell(nx, ny));
+                }
             }
             return best;
         }
-        let mut best = UNREACHED;
+        let mut best = (UNREACHED, Arrival::Unreached);
         if self.source.is_finite() && !self.source_inside && !segment_crosses(g, self.source, p) {
-            best = self.source.distance(p) / self.speed_mps;
+            best = (self.source.distance(p) / self.speed_mps, Arrival::Direct);
         }
         for (x, y) in perimeter(g) {
             let t = self.cell_time_s(x, y);
             if t.is_finite() {
-                best = best.min(t + g.center_of(x, y).distance(p) / self.speed_mps);
+                let t = t + g.center_of(x, y).distance(p) / self.speed_mps;
+                if t < best.0 {
+                    best = (t, Arrival::Cell(x, y));
+                }
             }
         }
         best
+    }
+
+    /// The shortest path from the source to `p` in ENU coordinates, written into `out`
+    /// (cleared first): the source, the centres of the cells the path crosses, then `p`.
+    /// Outside the window the path runs straight (to or from a boundary cell, or directly
+    /// between two outside points), as [`DistanceField::time_to`] costs it. Consecutive
+    /// cell centres are 8-neighbours. Returns false, leaving `out` empty, when `p` is
+    /// unreachable or `grid` is not the grid the field was computed on.
+    ///
+    /// The path is read back from the field by descent: from `p`'s cell, repeatedly step to
+    /// a neighbour whose time plus the step's cost gives this cell's time (a Dijkstra
+    /// predecessor), over the same moves the field allows. That costs a few neighbour reads
+    /// per cell of the path and nothing during [`DistanceField::compute`].
+    pub fn path_to(&self, grid: &GridView<'_>, p: Point2, out: &mut Vec<Point2>) -> bool {
+        out.clear();
+        if grid.geometry != self.geometry || grid.cells.len() != self.time_s.len() {
+            return false;
+        }
+        let (t, arrival) = self.arrival(p);
+        if !t.is_finite() {
+            return false;
+        }
+        let start = match arrival {
+            Arrival::Unreached => return false,
+            Arrival::Direct => {
+                out.extend([self.source, p]);
+                return true;
+            }
+            Arrival::Cell(x, y) => (x, y),
+        };
+        out.push(p);
+        self.descend(grid, start, out);
+        out.push(self.source);
+        out.reverse();
+        true
+    }
+
+    /// Push the centres of the cells from `start` back to a cell the source seeded
+    /// directly (its own cell, or a boundary cell for a source outside), `start` first.
+    fn descend(&self, grid: &GridView<'_>, start: (u32, u32), out: &mut Vec<Point2>) {
+        let g = self.geometry;
+        let (w, h) = (g.width as i64, g.height as i64);
+        let step = g.resolution_m / self.speed_mps;
+        let diag = step * std::f64::consts::SQRT_2;
+        let blocked = |x: i64, y: i64| grid.cells[y as usize * w as usize + x as usize] >= CellState::Occupied as u8;
+        let (mut x, mut y) = (i64::from(start.0), i64::from(start.1));
+        // Each step lowers the time by at least one cell's cost, so this bound is never
+        // reached; it only guards against a field that does not match the grid.
+        for _ in 0..g.len() {
+            out.push(g.center_of(x as u32, y as u32));
+            let here = self.time_s[g.index(x as u32, y as u32)];
+            let mut best: Option<(f64, i64, i64)> = None;
+            for (dx, dy, diagonal) in NEIGHBOURS {
+                let (nx, ny) = (x + i64::from(dx), y + i64::from(dy));
+                if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                    continue;
+                }
+                // The same corner rule as the field's expansion (the two cells it checks are
+                // the same from either end of the step).
+                if diagonal && (blocked(nx, y) || blocked(x, ny)) {
+                    continue;
+                }
+                let t = self.time_s[g.index(nx as u32, ny as u32)] + if diagonal { diag } else { step };
+                if best.is_none_or(|b| t < b.0) {
+                    best = Some((t, nx, ny));
+                }
+            }
+            // The predecessor reproduces this cell's time exactly (the field computed it by
+            // the same sum); the tolerance only absorbs rounding differences.
+            match best {
+                Some((t, nx, ny)) if t <= here + 1e-9 * here.max(1.0) => (x, y) = (nx, ny),
+                _ => return,
+            }
+        }
     }
 }
 
@@ -318,6 +415,104 @@ mod tests {
         // Across the window: through its cells, never cheaper than the straight line.
         let across = f.time_to(Point2::new(-10.0, 5.0));
         assert!(across.is_finite() && across >= Point2::new(30.0, 0.0).distance(Point2::new(-10.0, 5.0)) - 1e-9);
+    }
+
+    /// The cost of `path` through the cells (the centres after the source, up to the last
+    /// centre), checking that every step is one the field allows.
+    fn cell_cost(view: &GridView<'_>, path: &[Point2], speed: f64) -> f64 {
+        let g = view.geometry;
+        let cells: Vec<(u32, u32)> = path.iter().filter_map(|p| g.cell_of(*p)).collect();
+        let mut cost = 0.0;
+        for w in cells.windows(2) {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            let (dx, dy) = (x1 as i64 - x0 as i64, y1 as i64 - y0 as i64);
+            if (dx, dy) == (0, 0) {
+                continue;
+            }
+            assert!(dx.abs() <= 1 && dy.abs() <= 1, "steps are to a neighbour: {:?}", w);
+            assert_ne!(view.state(x1, y1), CellState::Occupied, "through an obstacle at {:?}", w[1]);
+            if dx != 0 && dy != 0 {
+                let corner = view.state(x1, y0) == CellState::Occupied || view.state(x0, y1) == CellState::Occupied;
+                assert!(!corner, "cuts a corner: {:?}", w);
+                cost += g.resolution_m * std::f64::consts::SQRT_2 / speed;
+            } else {
+                cost += g.resolution_m / speed;
+            }
+        }
+        cost
+    }
+
+    #[test]
+    fn paths_follow_the_field_around_walls_and_cost_its_time() {
+        use rand::{Rng, SeedableRng};
+        let g = geometry(24, 18);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut f = DistanceField::new();
+        let mut path = Vec::new();
+        let mut found = 0;
+        for _ in 0..200 {
+            let cells: Vec<u8> =
+                (0..g.len()).map(|_| if rng.gen_bool(0.3) { 2 } else { rng.gen_range(0..2) }).collect();
+            let view = GridView::new(g, &cells).unwrap();
+            let source = Point2::new(rng.gen_range(0.0..24.0), rng.gen_range(0.0..18.0));
+            let target = Point2::new(rng.gen_range(0.0..24.0), rng.gen_range(0.0..18.0));
+            f.compute(&view, source, 2.0);
+            let t = f.time_to(target);
+            assert_eq!(f.path_to(&view, target, &mut path), t.is_finite());
+            if !t.is_finite() {
+                assert!(path.is_empty());
+                continue;
+            }
+            found += 1;
+            assert_eq!((path[0], *path.last().unwrap()), (source, target));
+            // A target cell the field did not reach (occupied, or walled in) is entered from
+            // its best neighbour at one step's cost, as `time_to` counts it.
+            let (tx, ty) = g.cell_of(target).unwrap();
+            let entered = !f.cell_time_s(tx, ty).is_finite();
+            let inner = if entered { &path[..path.len() - 1] } else { &path[..] };
+            let mut cost = cell_cost(&view, inner, 2.0);
+            if entered {
+                let (a, b) = (g.cell_of(inner[inner.len() - 1]).unwrap(), g.cell_of(target).unwrap());
+                let diagonal = a.0 != b.0 && a.1 != b.1;
+                cost += if diagonal { std::f64::consts::SQRT_2 } else { 1.0 } / 2.0;
+            }
+            assert!((cost - t).abs() < 1e-9, "path costs {cost}, field says {t}");
+        }
+        assert!(found > 50, "only {found} reachable cases");
+    }
+
+    #[test]
+    fn paths_to_and_from_outside_run_straight_beyond_the_window() {
+        let g = geometry(10, 10);
+        let mut cells = vec![0u8; g.len()];
+        for y in 0..9 {
+            cells[g.index(5, y)] = 2;
+        }
+        let view = GridView::new(g, &cells).unwrap();
+        let mut f = DistanceField::new();
+        let mut path = Vec::new();
+        // Inside to outside: through the cells to a boundary cell, then straight.
+        f.compute(&view, Point2::new(6.5, 1.5), 1.0);
+        let out = Point2::new(-20.5, 1.5);
+        assert!(f.path_to(&view, out, &mut path));
+        let exit = path[path.len() - 2];
+        let (ex, ey) = g.cell_of(exit).unwrap();
+        assert!(ex == 0 || ey == 0 || ex == 9 || ey == 9, "leaves through a boundary cell: {exit:?}");
+        let cost = cell_cost(&view, &path[..path.len() - 1], 1.0) + exit.distance(out);
+        assert!((cost - f.time_to(out)).abs() < 1e-9);
+        // Outside to outside without crossing: the straight line.
+        f.compute(&view, Point2::new(-5.0, 0.0), 1.0);
+        assert!(f.path_to(&view, Point2::new(-5.0, 30.0), &mut path));
+        assert_eq!(path, vec![Point2::new(-5.0, 0.0), Point2::new(-5.0, 30.0)]);
+        // Outside into the window: from a boundary cell the source seeded.
+        assert!(f.path_to(&view, Point2::new(8.5, 2.5), &mut path));
+        let entry = path[1];
+        let cost = Point2::new(-5.0, 0.0).distance(entry) + cell_cost(&view, &path[1..], 1.0);
+        assert!((cost - f.time_to(Point2::new(8.5, 2.5))).abs() < 1e-9);
+        // Another grid than the field's: no path.
+        let other = GridView::new(geometry(10, 10), &cells[..]).unwrap();
+        let moved = GridView { geometry: GridGeometry { origin: Point2::new(1.0, 0.0), ..other.geometry }, ..other };
+        assert!(!f.path_to(&moved, Point2::new(8.5, 2.5), &mut path) && path.is_empty());
     }
 
     #[test]

@@ -11,16 +11,27 @@
 //!    exact Held-Karp (open path from the vehicle) up to `exact_max_victims`, nearest
 //!    neighbour + 2-opt / or-opt beyond. Victims the vehicle cannot reach are reported in
 //!    [`solve::VisitOrder::unreachable`] and excluded from the sequence.
-//! 4. [`core::Ordering`] — keeps the current order and decides when to recompute it
-//!    (victims added or removed, or a map change that alters the matrix).
+//! 4. [`core::Ordering`] — keeps the current order and the grid path of each of its legs,
+//!    and recomputes only when it must: victims added, removed or moved (at once), or new
+//!    obstacles within a cell of a leg (at most every `min_recompute_s`). One victim needs
+//!    no matrix at all.
+//! 5. [`node::OrderingNode`] — the core driven one message at a time with the time it is
+//!    handled at: it keeps the latest window, pose, victim list and reached victims and
+//!    emits every changed order; the step function the actor shell and the lock-step
+//!    simulator both call.
+//!
+//! [`actor`] is the thin ractor shell around the node (the only module that imports ractor
+//! or reads a clock).
 
 #![warn(missing_docs, unreachable_pub)]
 
+#[cfg(feature = "shell")]
 pub mod actor;
 pub mod config;
 pub mod core;
 pub mod field;
 pub mod matrix;
+pub mod node;
 pub mod solve;
 
 pub use config::{Objective, OrderingConfig};

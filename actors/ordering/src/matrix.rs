@@ -143,6 +143,43 @@ impl MatrixBuilder {
     pub fn field(&self, k: usize) -> Option<&DistanceField> {
         self.fields.get(k)
     }
+
+    /// The ENU path of one leg of the last computation, written into `out` (cleared
+    /// first): from the vehicle (`from = None`) or victim `from` to victim `to`, over the
+    /// same `grid` and `victims` the computation was given. It is the path whose time the
+    /// solvers see: the direct one from `from`'s field, or, when the way back through the
+    /// vehicle's position is quicker or the only one (see [`TimeMatrix::reachable_subset`]),
+    /// `from → vehicle → to` from the vehicle's field. Returns false, leaving `out` empty,
+    /// when the leg is unreachable or an index has no field.
+    pub fn leg_path(
+        &self,
+        grid: &GridView<'_>,
+        victims: &[Point2],
+        from: Option<usize>,
+        to: usize,
+        out: &mut Vec<Point2>,
+    ) -> bool {
+        out.clear();
+        let (Some(vehicle), Some(&target)) = (self.fields.first(), victims.get(to)) else { return false };
+        let Some(from) = from else { return vehicle.path_to(grid, target, out) };
+        let (Some(field), Some(&start)) = (self.fields.get(from + 1), victims.get(from)) else { return false };
+        let direct = field.time_to(target);
+        let via = vehicle.time_to(start) + vehicle.time_to(target);
+        if direct.is_finite() && direct <= via {
+            return field.path_to(grid, target, out);
+        }
+        let mut back = Vec::new();
+        if !vehicle.path_to(grid, start, &mut back) || !vehicle.path_to(grid, target, out) {
+            out.clear();
+            return false;
+        }
+        // `back` runs vehicle → start; the leg runs start → vehicle → target.
+        back.reverse();
+        back.pop();
+        back.append(out);
+        *out = back;
+        true
+    }
 }
 
 #[cfg(test)]

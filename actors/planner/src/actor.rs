@@ -11,10 +11,7 @@
 //! a restarted planner replans at once.
 
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::Instant;
 
-use glide_mapping::actor::GridUpdate;
-use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::local::{Plan, PlanStatus};
 use glide_runtime::config::UgvParams;
 use glide_runtime::isolation::{failure, fatal, CallFailure, ExitReport, IsolatedClient, ProcessChildArgs};
@@ -25,23 +22,26 @@ use crate::core::{LatestInputs, PlannerCore, PlannerInput};
 use crate::isolated::{decode_reply, encode_request};
 use crate::PlannerConfig;
 
+/// The actor's name in its vehicle's tree.
+pub const CHILD_NAME: &str = "planner";
+
 /// Where plans go.
 pub type PlanSink = Arc<dyn Fn(Plan) + Send + Sync>;
 
-/// What the planner actor accepts.
+/// What the planner actor accepts: the core's inputs, and the end of its child process.
 #[derive(Debug)]
 pub enum PlannerMsg {
-    /// A new planning window from mapping.
-    Map(GridUpdate),
-    /// The vehicle's pose.
-    Pose(Pose2),
-    /// The victim to drive to next (from ordering); `None` when there is none.
-    Target(Option<Point2>),
-    /// Plan again now (recovery is done and the vehicle stands elsewhere).
-    Replan,
+    /// One input of the core (window, pose, target, replan), as the role's wiring delivers it.
+    Input(PlannerInput),
     /// The planner's child process ended (sent by its watcher when isolated): fails this
     /// incarnation, so the supervisor restarts it with a fresh process.
     Exited(ExitReport),
+}
+
+impl From<PlannerInput> for PlannerMsg {
+    fn from(input: PlannerInput) -> Self {
+        Self::Input(input)
+    }
 }
 
 /// The planner actor (stateless value; the core is its state).
@@ -74,7 +74,6 @@ pub struct PlannerState {
     engine: Engine,
     sink: PlanSink,
     latest: Arc<Mutex<LatestInputs>>,
-    epoch: Instant,
     /// The status of this incarnation's last plan (a change is logged).
     last_status: Option<PlanStatus>,
 }
@@ -88,7 +87,7 @@ impl PlannerState {
     /// child is gone, hung, or answers with something that is not a plan.
     async fn take(&mut self, input: PlannerInput) -> Result<(), ActorProcessingErr> {
         let seq = self.latest().take_seq();
-        let stamp_us = self.epoch.elapsed().as_micros() as u64;
+        let stamp_us = glide_runtime::clock::monotonic_us();
         let plan = match &mut self.engine {
             Engine::Local(core) => core.on(input, seq, stamp_us),
             Engine::Isolated(client) => match client.call(&encode_request(&input, seq, stamp_us)).await {
@@ -130,8 +129,7 @@ impl Actor for PlannerActor {
                 Engine::Isolated(Box::new(IsolatedClient::start(child, args.os_pid, on_exit).await?))
             }
         };
-        let mut state =
-            PlannerState { engine, sink: args.sink, latest: args.latest, epoch: Instant::now(), last_status: None };
+        let mut state = PlannerState { engine, sink: args.sink, latest: args.latest, last_status: None };
         let replay = state.latest().replay();
         for input in replay {
             state.take(input).await?;
@@ -146,10 +144,7 @@ impl Actor for PlannerActor {
         state: &mut PlannerState,
     ) -> Result<(), ActorProcessingErr> {
         let input = match msg {
-            PlannerMsg::Map(update) => PlannerInput::Map(update),
-            PlannerMsg::Pose(p) => PlannerInput::Pose(p),
-            PlannerMsg::Target(t) => PlannerInput::Target(t),
-            PlannerMsg::Replan => PlannerInput::Replan,
+            PlannerMsg::Input(input) => input,
             PlannerMsg::Exited(report) => match &state.engine {
                 Engine::Isolated(client) => return Err(failure(client, &report.to_string())),
                 Engine::Local(_) => {
@@ -179,7 +174,7 @@ impl Actor for PlannerActor {
 pub fn child(config: PlannerConfig, ugv: UgvParams, sink: PlanSink, isolation: Option<ProcessChildArgs>) -> ChildSpec {
     let latest = Arc::new(Mutex::new(LatestInputs::default()));
     let process = isolation.is_some();
-    let spec = ChildSpec::new("planner", RestartType::Permanent, move |ctx| {
+    let spec = ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         Ok((
             PlannerActor,
             PlannerArgs {
@@ -205,7 +200,9 @@ mod tests {
 
     use glide_mapping::evidence::Source;
     use glide_mapping::{Mapper, MappingConfig};
+    use glide_messages::geometry::{Point2, Pose2};
     use glide_messages::grid::CellState;
+    use glide_messages::local::GridUpdate;
 
     use super::*;
 
@@ -229,19 +226,19 @@ mod tests {
             let v = m.view();
             GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change }
         };
-        actor.send_message(PlannerMsg::Map(publish(&mut mapper))).unwrap();
-        actor.send_message(PlannerMsg::Pose(Pose2::default())).unwrap();
-        actor.send_message(PlannerMsg::Target(Some(Point2::new(30.0, 0.0)))).unwrap();
+        actor.send_message(PlannerMsg::from(PlannerInput::Map(publish(&mut mapper)))).unwrap();
+        actor.send_message(PlannerMsg::from(PlannerInput::Pose(Pose2::default()))).unwrap();
+        actor.send_message(PlannerMsg::from(PlannerInput::Target(Some(Point2::new(30.0, 0.0))))).unwrap();
         // Free space revealed off the path: no replan.
         mapper.map_mut().observe((-40, 40), false, Source::Aerial);
-        actor.send_message(PlannerMsg::Map(publish(&mut mapper))).unwrap();
+        actor.send_message(PlannerMsg::from(PlannerInput::Map(publish(&mut mapper)))).unwrap();
         // An obstacle on the path: replan.
         for x in 28..32 {
             for y in -2..2 {
                 mapper.map_mut().observe((x, y), true, Source::Aerial);
             }
         }
-        actor.send_message(PlannerMsg::Map(publish(&mut mapper))).unwrap();
+        actor.send_message(PlannerMsg::from(PlannerInput::Map(publish(&mut mapper)))).unwrap();
         actor.drain().unwrap();
         handle.await.unwrap();
         let got = got.lock().unwrap();

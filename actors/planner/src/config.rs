@@ -1,6 +1,6 @@
 //! The planner section of a vehicle's config.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// Which A* heuristic the planner uses.

@@ -3,11 +3,11 @@
 //! child process hosts it (`isolation = "process"`, [`crate::isolated`]) and the shell
 //! forwards every input to it.
 
-use glide_mapping::actor::GridUpdate;
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::GridView;
+use glide_messages::local::GridUpdate;
 use glide_messages::local::{Plan, PlanStatus};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::{Planner, PlannerConfig, ReplanReason, ReplanRule};
 

@@ -8,9 +8,9 @@
 
 use std::sync::Arc;
 
-use glide_mapping::actor::GridUpdate;
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::GridGeometry;
+use glide_messages::local::GridUpdate;
 use glide_messages::local::{MapChange, Plan};
 use glide_runtime::config::UgvParams;
 use glide_runtime::isolation::IsolatedActor;

@@ -19,7 +19,7 @@ use std::f64::consts::{PI, TAU};
 
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::{CellState, GridView};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::PlannerConfig;
 

@@ -1,4 +1,4 @@
-//! The ground vehicle's planner (DESIGN.md §1, issue 5): a pure core called directly by
+//! The ground vehicle's planner (DESIGN.md §1): a pure core called directly by
 //! the lock-step simulator and the benchmarks.
 //!
 //! - [`Planner`]: A* over (x, y, heading) on the planning window
@@ -15,11 +15,13 @@
 
 #![warn(missing_docs, unreachable_pub)]
 
+#[cfg(feature = "shell")]
 pub mod actor;
 mod config;
 pub mod core;
 mod distance_field;
 mod heuristic;
+#[cfg(feature = "shell")]
 pub mod isolated;
 pub mod lattice;
 mod lazy_field;

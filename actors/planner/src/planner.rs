@@ -6,7 +6,7 @@ use std::collections::BinaryHeap;
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::{CellState, GridGeometry, GridView};
 use glide_messages::local::{Plan, PlanStatus};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::lattice::{Escape, GoalRegion, Lattice, LatticePose, Successor};
 use crate::state_index::StateIndex;

@@ -1,18 +1,18 @@
 //! The planner's behaviour: obstacles avoided, turning radius respected, proxy goals,
 //! no-path reported.
 
-mod common;
+mod support;
 
 use std::f64::consts::PI;
 
-use common::Grid;
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::{CellState, GridGeometry, GridView};
 use glide_messages::local::PlanStatus;
+use glide_params::UgvParams;
 use glide_planner::lattice::wrap;
 use glide_planner::{proxy_goal, GoalKind, HeuristicKind, Planner, PlannerConfig};
-use glide_runtime::config::UgvParams;
 use proptest::prelude::*;
+use support::Grid;
 
 /// Every pose's cell is not occupied, and every step bends no tighter than the turning
 /// radius and follows the heading (no sideways jumps).

@@ -1,16 +1,16 @@
 //! The replan rule, and an unknown U-trap entered (the 10 m LiDAR window sees its back
 //! wall too late for the turning radius) and escaped once a scout reveals it.
 
-mod common;
+mod support;
 
-use common::Grid;
 use glide_mapping::{LidarWindow, Mapper, MappingConfig};
 use glide_messages::geometry::{CellBox, Point2, Pose2};
 use glide_messages::grid::{CellState, GridGeometry};
 use glide_messages::local::{MapChange, Plan, PlanStatus};
 use glide_messages::wire::{Meta, ObstacleClass, ObstacleReport, VehicleId};
+use glide_params::UgvParams;
 use glide_planner::{Planner, PlannerConfig, ReplanReason, ReplanRule};
-use glide_runtime::config::UgvParams;
+use support::Grid;
 
 fn straight_plan(grid: &Grid) -> Plan {
     let mut p = Planner::new(PlannerConfig::default(), &UgvParams::default());
@@ -135,8 +135,11 @@ fn an_unknown_u_trap_is_entered_and_escaped_once_revealed() {
         assert!(!world_occupied(pose.position()), "collided at {pose:?}");
         deepest_x = deepest_x.max(pose.x);
         mapper.add_lidar(&lidar(pose.position())).unwrap();
-        if pose.x > 16.0 && !revealed {
-            // A scout flies over: the whole U arrives as obstacle reports.
+        if pose.x > 13.0 && !revealed {
+            // A scout flies over: the whole U arrives as obstacle reports. One metre into the
+            // U the cart can still turn inside it (16 m between the walls, each dilated by
+            // the half-width plus the margin); a few metres deeper it could not without
+            // reversing.
             for poly in u_polygons() {
                 mapper
                     .add_obstacle_report(&ObstacleReport {

@@ -1,42 +1,29 @@
-//! The thin actor shell: steps the watchdog on every command the tracking controller makes
-//! (with the latest pose and plan status), sends the `RecoveryRequest` over the `Link`, and hands the local
-//! recovery (override commands, blocking area, replan) to a sink the tree wires up.
+//! The thin actor shell around [`RecoveryNode`]: every message goes to the node at the
+//! vehicle's monotonic time; the `RecoveryRequest` it emits goes over the `Link`, and every
+//! step, with the command it answered, to a sink the role's wiring sets up: the wiring
+//! arbitrates between tracking's command and recovery's override, and forwards the blocking
+//! area and the replan.
 
-use std::sync::Arc;
-use std::time::SystemTime;
-
-use glide_messages::local::{ControlCommand, PlanStatus};
-use glide_messages::Pose2;
+use glide_messages::local::ControlCommand;
+use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::link::SharedLink;
-use glide_runtime::supervisor::{unix_us, ChildSpec, RestartType};
+use glide_runtime::supervisor::{ChildSpec, RestartType};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
+use std::sync::Arc;
 
 use crate::config::RecoveryConfig;
-use crate::watchdog::{RecoveryStep, RecoveryWatchdog};
+use crate::node::{RecoveryNode, RecoveryOut};
+use crate::watchdog::RecoveryStep;
 
-/// Where the local recovery goes (only steps that ask for something).
-pub type RecoverySink = Arc<dyn Fn(RecoveryStep) + Send + Sync>;
+/// The actor's name in its vehicle's tree.
+pub const CHILD_NAME: &str = "recovery";
 
-/// What the recovery actor accepts.
-#[derive(Debug)]
-pub enum RecoveryMsg {
-    /// The vehicle's pose.
-    Pose(Pose2),
-    /// The command the tracking controller just made: one watchdog step.
-    Command(ControlCommand),
-    /// The status of the plan the tracking controller now follows (`Idle` without one):
-    /// `NoPath` arms the no-path recovery.
-    PlanStatus(PlanStatus),
-    /// Free straight travel from the current pose on the vehicle's map, forward and in
-    /// reverse, metres: caps backing off (see `RecoveryWatchdog::set_clearance`).
-    Clearance {
-        /// Forward, metres.
-        ahead_m: f64,
-        /// In reverse, metres.
-        behind_m: f64,
-    },
-}
+pub use crate::node::RecoveryMsg;
+
+/// Where each step goes, with the tracking command it answered (every command is answered:
+/// the actuator's command comes from the arbitration of the two).
+pub type RecoverySink = Arc<dyn Fn(ControlCommand, RecoveryStep) + Send + Sync>;
 
 /// The actor.
 #[derive(Debug, Clone, Copy, Default)]
@@ -58,10 +45,9 @@ pub struct RecoveryArgs {
 
 /// The running incarnation's state.
 pub struct RecoveryState {
-    watchdog: RecoveryWatchdog,
+    node: RecoveryNode,
     link: SharedLink,
     sink: RecoverySink,
-    pose: Option<Pose2>,
 }
 
 impl Actor for RecoveryActor {
@@ -74,8 +60,8 @@ impl Actor for RecoveryActor {
         _myself: ActorRef<RecoveryMsg>,
         args: RecoveryArgs,
     ) -> Result<RecoveryState, ActorProcessingErr> {
-        let watchdog = RecoveryWatchdog::new(args.config, &args.ugv, args.link.vehicle(), args.boot_epoch);
-        Ok(RecoveryState { watchdog, link: args.link, sink: args.sink, pose: None })
+        let node = RecoveryNode::new(args.config, &args.ugv, args.link.vehicle(), args.boot_epoch);
+        Ok(RecoveryState { node, link: args.link, sink: args.sink })
     }
 
     async fn handle(
@@ -84,24 +70,15 @@ impl Actor for RecoveryActor {
         msg: RecoveryMsg,
         st: &mut RecoveryState,
     ) -> Result<(), ActorProcessingErr> {
-        match msg {
-            RecoveryMsg::Pose(p) => st.pose = Some(p),
-            RecoveryMsg::PlanStatus(status) => st.watchdog.plan_status(status),
-            RecoveryMsg::Clearance { ahead_m, behind_m } => st.watchdog.set_clearance(ahead_m, behind_m),
-            RecoveryMsg::Command(cmd) => {
-                let pose = st.pose.unwrap_or(Pose2::new(f64::NAN, f64::NAN, f64::NAN));
-                let now_s = unix_us(SystemTime::now()) as f64 / 1e6;
-                let mut step = st.watchdog.step(now_s, pose, &cmd);
-                if let Some(request) = step.request.take() {
-                    if let Err(e) = st.link.send(request) {
-                        tracing::warn!("recovery request not sent: {e}");
-                    }
-                }
-                if step != RecoveryStep::default() {
-                    (st.sink)(step);
+        let (link, sink) = (&st.link, &st.sink);
+        st.node.handle(monotonic_us(), msg, &mut |out| match out {
+            RecoveryOut::Request(request) => {
+                if let Err(e) = link.send(request) {
+                    tracing::warn!("recovery request not sent: {e}");
                 }
             }
-        }
+            RecoveryOut::Step { answered, step } => sink(answered, step),
+        });
         Ok(())
     }
 }
@@ -115,7 +92,7 @@ pub fn child(
     boot_epoch: u64,
     sink: RecoverySink,
 ) -> ChildSpec {
-    ChildSpec::new("recovery", RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((
             RecoveryActor,
             RecoveryArgs {

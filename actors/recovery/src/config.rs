@@ -1,6 +1,6 @@
 //! The recovery section of the UGV config.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// Recovery settings. Reverse speed limit and footprint come from `UgvParams`.
@@ -51,6 +51,9 @@ pub struct RecoveryConfig {
     /// Backing off stops (or never starts) once the free straight travel the shell reports in
     /// its direction (see `RecoveryWatchdog::set_clearance`) is this small, metres.
     pub min_back_off_clearance_m: f64,
+    /// How long the area that immobilised the vehicle stays occupied in its map whatever the
+    /// LiDAR reports meanwhile (the vehicle's own evidence: it could not pass), seconds.
+    pub blocked_hold_s: f64,
 }
 
 impl Default for RecoveryConfig {
@@ -74,6 +77,7 @@ impl Default for RecoveryConfig {
             no_path_back_off_timeout_s: 12.0,
             max_no_path_attempts: 3,
             min_back_off_clearance_m: 0.3,
+            blocked_hold_s: 120.0,
         }
     }
 }
@@ -97,6 +101,7 @@ impl Validate for RecoveryConfig {
         v.range("no_path_back_off_m", self.no_path_back_off_m, 0.0, 20.0);
         v.range("no_path_back_off_timeout_s", self.no_path_back_off_timeout_s, 0.0, 120.0);
         v.range("min_back_off_clearance_m", self.min_back_off_clearance_m, 0.0, 10.0);
+        v.range("blocked_hold_s", self.blocked_hold_s, 0.0, 3600.0);
         v.check("max_no_path_attempts", self.max_no_path_attempts <= 100, "at most 100");
     }
 }

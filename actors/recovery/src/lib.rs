@@ -17,14 +17,21 @@
 //! without a blocking area: one `RecoveryRequest` (reason `NoPath`) per episode, stop, back
 //! off `no_path_back_off_m` straight in reverse, replan; at most `max_no_path_attempts`
 //! times before the `NoPath` is left to stand.
+//!
+//! [`node::RecoveryNode`] holds the per-message logic around the watchdog (the latest pose,
+//! a step per tracking command, the request taken out for the link), so the actor shell and
+//! the lock-step simulator handle inputs identically.
 
 #![warn(missing_docs, unreachable_pub)]
 
+#[cfg(feature = "shell")]
 pub mod actor;
 pub mod blocking;
 pub mod config;
+pub mod node;
 pub mod watchdog;
 
 pub use blocking::BlockingArea;
 pub use config::RecoveryConfig;
+pub use node::{RecoveryMsg, RecoveryNode, RecoveryOut};
 pub use watchdog::{RecoveryPhase, RecoveryStep, RecoveryWatchdog};

@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use glide_messages::local::{ControlCommand, PlanStatus};
 use glide_messages::wire::{Meta, RecoveryReason, RecoveryRequest};
 use glide_messages::{Point2, Pose2, VehicleId, WireMessage};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::blocking::BlockingArea;
 use crate::config::RecoveryConfig;

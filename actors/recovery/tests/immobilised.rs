@@ -3,8 +3,8 @@
 use glide_messages::local::ControlCommand;
 use glide_messages::wire::RecoveryReason;
 use glide_messages::{Point2, Pose2, VehicleId, WireMessage};
+use glide_params::UgvParams;
 use glide_recovery::{RecoveryConfig, RecoveryPhase, RecoveryStep, RecoveryWatchdog};
-use glide_runtime::config::UgvParams;
 
 const DT: f64 = 0.1;
 

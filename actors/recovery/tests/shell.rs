@@ -1,4 +1,5 @@
-//! The actor shell sends one RecoveryRequest over the Link and hands the replan to its sink.
+//! The actor shell sends one RecoveryRequest over the Link and answers every command to its
+//! sink, the replan included.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -17,7 +18,7 @@ async fn a_stuck_vehicle_asks_the_fleet_once_and_replans() {
     let ugv_link = Arc::new(hub.endpoint(VehicleId(1)));
     let fleet = hub.endpoint(VehicleId(2));
     let mut inbox = fleet.subscribe();
-    let steps: Arc<Mutex<Vec<RecoveryStep>>> = Arc::default();
+    let steps: Arc<Mutex<Vec<(ControlCommand, RecoveryStep)>>> = Arc::default();
     let sink_steps = steps.clone();
     // A short window and no stop hold or back-off, so the test runs in well under a second.
     let config =
@@ -27,7 +28,7 @@ async fn a_stuck_vehicle_asks_the_fleet_once_and_replans() {
         ugv: UgvParams::default(),
         link: ugv_link,
         boot_epoch: 5,
-        sink: Arc::new(move |s| sink_steps.lock().unwrap().push(s)),
+        sink: Arc::new(move |c, s| sink_steps.lock().unwrap().push((c, s))),
     };
     let (actor, handle) = Actor::spawn(None, RecoveryActor, args).await.expect("spawn");
     actor.cast(RecoveryMsg::Pose(Pose2::new(3.0, 4.0, 0.0))).unwrap();
@@ -35,8 +36,10 @@ async fn a_stuck_vehicle_asks_the_fleet_once_and_replans() {
 
     // Command motion against a pose that never changes until the fleet hears of it.
     let deadline = Instant::now() + Duration::from_secs(10);
+    let mut sent = 0;
     let request = loop {
         actor.cast(RecoveryMsg::Command(drive)).unwrap();
+        sent += 1;
         if let Ok(Some(d)) = tokio::time::timeout(Duration::from_millis(20), inbox.recv()).await {
             break d;
         }
@@ -48,6 +51,7 @@ async fn a_stuck_vehicle_asks_the_fleet_once_and_replans() {
     // Still stuck: more local recoveries may follow, but no second request.
     for _ in 0..30 {
         actor.cast(RecoveryMsg::Command(drive)).unwrap();
+        sent += 1;
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
     // Process every queued command, then stop: nothing is left unchecked.
@@ -55,7 +59,9 @@ async fn a_stuck_vehicle_asks_the_fleet_once_and_replans() {
     handle.await.unwrap();
     assert!(inbox.try_recv().is_none(), "exactly one request");
     let steps = steps.lock().unwrap();
-    assert!(steps.iter().any(|s| s.replan), "a replan was asked for");
-    assert!(steps.iter().any(|s| s.blocked.is_some()));
-    assert!(steps.iter().all(|s| s.request.is_none()), "the request went to the link, not the sink");
+    assert_eq!(steps.len(), sent, "every command is answered");
+    assert!(steps.iter().all(|(c, _)| *c == drive), "each answer names the command it answered");
+    assert!(steps.iter().any(|(_, s)| s.replan), "a replan was asked for");
+    assert!(steps.iter().any(|(_, s)| s.blocked.is_some()));
+    assert!(steps.iter().all(|(_, s)| s.request.is_none()), "the request went to the link, not the sink");
 }

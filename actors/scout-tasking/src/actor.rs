@@ -1,30 +1,20 @@
-//! The thin actor shell: keeps the latest plan, pose and order, and on each tick asks the
-//! core whether a task is due, sending it over the `Link`.
+//! The thin actor shell around [`ScoutTaskingNode`]: a timer ticks it every
+//! [`ScoutTaskingNode::period_us`], every message goes to the node at the vehicle's
+//! monotonic time, and each task it emits goes over the `Link`.
 
-use std::time::SystemTime;
-
-use glide_messages::local::Plan;
-use glide_messages::{Point2, Pose2, VehicleId, WireMessage};
+use glide_messages::VehicleId;
+use glide_runtime::clock::monotonic_us;
 use glide_runtime::link::SharedLink;
-use glide_runtime::supervisor::{unix_us, ChildSpec, RestartType};
+use glide_runtime::supervisor::{ChildSpec, RestartType};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::config::ScoutTaskingConfig;
-use crate::tasker::{extension_target, ScoutInputs, ScoutTasker};
+use crate::node::ScoutTaskingNode;
 
-/// What the scout-tasking actor accepts.
-#[derive(Debug)]
-pub enum ScoutTaskingMsg {
-    /// The planner's latest plan.
-    Plan(Plan),
-    /// The vehicle's pose and speed (m/s).
-    Pose(Pose2, f64),
-    /// The first and second victims of the current order.
-    Order(Option<Point2>, Option<Point2>),
-    /// Time to check whether a task is due (the shell's own timer, at 4x the task rate so
-    /// the core's rate decides).
-    Tick,
-}
+/// The actor's name in its vehicle's tree.
+pub const CHILD_NAME: &str = "scout-tasking";
+
+pub use crate::node::ScoutTaskingMsg;
 
 /// The actor.
 #[derive(Debug, Clone, Copy, Default)]
@@ -44,11 +34,8 @@ pub struct ScoutTaskingArgs {
 
 /// The running incarnation's state.
 pub struct ScoutTaskingState {
-    tasker: ScoutTasker,
+    node: ScoutTaskingNode,
     link: SharedLink,
-    plan: Option<Plan>,
-    pose: Option<(Pose2, f64)>,
-    order: (Option<Point2>, Option<Point2>),
     timer: ractor::concurrency::JoinHandle<()>,
 }
 
@@ -62,10 +49,9 @@ impl Actor for ScoutTaskingActor {
         myself: ActorRef<ScoutTaskingMsg>,
         args: ScoutTaskingArgs,
     ) -> Result<ScoutTaskingState, ActorProcessingErr> {
-        let period = std::time::Duration::from_secs_f64(0.25 / args.config.rate_hz);
-        let timer = myself.send_interval(period, || ScoutTaskingMsg::Tick);
-        let tasker = ScoutTasker::new(args.config, args.link.vehicle(), args.boot_epoch, args.scout);
-        Ok(ScoutTaskingState { tasker, link: args.link, plan: None, pose: None, order: (None, None), timer })
+        let node = ScoutTaskingNode::new(args.config, args.link.vehicle(), args.boot_epoch, args.scout);
+        let timer = myself.send_interval(std::time::Duration::from_micros(node.period_us()), || ScoutTaskingMsg::Tick);
+        Ok(ScoutTaskingState { node, link: args.link, timer })
     }
 
     async fn post_stop(
@@ -83,31 +69,20 @@ impl Actor for ScoutTaskingActor {
         msg: ScoutTaskingMsg,
         st: &mut ScoutTaskingState,
     ) -> Result<(), ActorProcessingErr> {
-        match msg {
-            ScoutTaskingMsg::Plan(p) => st.plan = Some(p),
-            ScoutTaskingMsg::Pose(p, v) => st.pose = Some((p, v)),
-            ScoutTaskingMsg::Order(a, b) => st.order = (a, b),
-            ScoutTaskingMsg::Tick => {
-                let Some((vehicle, speed_mps)) = st.pose else { return Ok(()) };
-                let plan = st.plan.as_ref();
-                let beyond = extension_target(plan, st.order.0, st.order.1);
-                let inputs = ScoutInputs { vehicle, speed_mps, plan, beyond, grid: None };
-                let now_s = unix_us(SystemTime::now()) as f64 / 1e6;
-                if let Some(task) = st.tasker.due(now_s, &inputs) {
-                    // A full outbox is the link's trouble; the next task supersedes this one.
-                    if let Err(e) = st.link.send(WireMessage::ScoutTask(task)) {
-                        tracing::warn!("scout task not sent: {e}");
-                    }
-                }
+        let link = &st.link;
+        st.node.handle(monotonic_us(), msg, &mut |task| {
+            // A full outbox is the link's trouble; the next task supersedes this one.
+            if let Err(e) = link.send(task) {
+                tracing::warn!("scout task not sent: {e}");
             }
-        }
+        });
         Ok(())
     }
 }
 
 /// The child spec: permanent (a restart loses only the latest inputs, resent by peers).
 pub fn child(config: ScoutTaskingConfig, link: SharedLink, scout: VehicleId, boot_epoch: u64) -> ChildSpec {
-    ChildSpec::new("scout_tasking", RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((ScoutTaskingActor, ScoutTaskingArgs { config: config.clone(), link: link.clone(), scout, boot_epoch }))
     })
 }

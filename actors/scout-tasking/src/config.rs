@@ -1,6 +1,6 @@
 //! The scout-tasking section of the UGV config.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// The optional adaptive lead offset (the paper's future work). Off by default: the fixed
@@ -58,7 +58,7 @@ pub struct ScoutTaskingConfig {
 
 impl Default for ScoutTaskingConfig {
     fn default() -> Self {
-        Self { lead_offset_m: 15.0, rate_hz: 1.0, altitude_m: 15.0, adaptive: AdaptiveLeadConfig::default() }
+        Self { lead_offset_m: 15.0, rate_hz: 2.0, altitude_m: 15.0, adaptive: AdaptiveLeadConfig::default() }
     }
 }
 
@@ -90,8 +90,8 @@ mod tests {
 
     #[test]
     fn toml_overrides_and_rejects_unknown_keys() {
-        let c: ScoutTaskingConfig = toml::from_str("rate_hz = 2.0\n[adaptive]\nenabled = true").unwrap();
-        assert_eq!(c.rate_hz, 2.0);
+        let c: ScoutTaskingConfig = toml::from_str("rate_hz = 1.0\n[adaptive]\nenabled = true").unwrap();
+        assert_eq!(c.rate_hz, 1.0);
         assert!(c.adaptive.enabled);
         assert_eq!(c.adaptive.max_m, AdaptiveLeadConfig::default().max_m);
         assert!(toml::from_str::<ScoutTaskingConfig>("lead_m = 3").is_err());

@@ -1,7 +1,7 @@
 //! The tracking section of the UGV config. Vehicle limits (top speed, steering angle, rate
 //! and acceleration, wheelbase) come from `UgvParams`, not from here.
 
-use glide_runtime::config::{Validate, Validator};
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// Tracking controller settings.

@@ -13,17 +13,22 @@
 //! envelope clamps again before the bus.
 //!
 //! Time is an argument (`now_s`): the same core runs in the lock-step simulator and the
-//! actor shell. Non-finite inputs never reach an output: the controller brakes instead.
+//! actor shell. [`node::TrackingNode`] holds the per-message logic around it (the latest
+//! plan and pose, a step per tick), so both executors handle inputs identically.
+//! Non-finite inputs never reach an output: the controller brakes instead.
 
 #![warn(missing_docs, unreachable_pub)]
 
+#[cfg(feature = "shell")]
 pub mod actor;
 pub mod config;
 pub mod controller;
+pub mod node;
 pub mod path;
 pub mod speed;
 pub mod steering;
 
 pub use config::TrackingConfig;
 pub use controller::{Arrival, TrackingController};
+pub use node::{TrackingMsg, TrackingNode, TrackingOut};
 pub use steering::SteeringLimiter;

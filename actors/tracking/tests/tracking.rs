@@ -2,7 +2,7 @@
 
 use glide_messages::local::{ControlCommand, Plan, PlanStatus};
 use glide_messages::{Point2, Pose2};
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 use glide_tracking::{TrackingConfig, TrackingController};
 
 /// A kinematic bicycle whose speed follows the target at the vehicle's accel / decel

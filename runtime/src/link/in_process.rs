@@ -1,4 +1,4 @@
-//! The in-process link: vehicles of one process (tests, the simulator) share a hub.
+//! The in-process link: vehicles of one process (tests, a live fleet in one process) share a hub.
 //!
 //! Every message is framed and decoded on the way, so the in-process path exercises the
 //! same wire format and size bound as the real link. A vehicle can be cut off

@@ -1,7 +1,7 @@
 //! The inter-vehicle link: how actors send and receive [`WireMessage`]s.
 //!
 //! Actors hold an `Arc<dyn Link>` and never know which implementation is behind it: the
-//! [`InProcessHub`] here (tests, the lock-step simulator, several vehicles in one process),
+//! [`InProcessHub`] here (tests, several vehicles in one process),
 //! or the Zenoh link with its durable outbox (its own crate). Sending never blocks on the
 //! network: a message is queued and delivered when the peer is reachable.
 
@@ -68,7 +68,7 @@ pub trait Link: Send + Sync + 'static {
 pub type SharedLink = Arc<dyn Link>;
 
 /// One subscriber's stream of arriving messages; usable from async code (`recv`) and from
-/// the lock-step simulator (`try_recv`).
+/// synchronous code (`try_recv`).
 #[derive(Debug)]
 pub struct Subscription {
     rx: broadcast::Receiver<Delivery>,

@@ -15,10 +15,18 @@
 //!
 //! Messages that were accepted by an incarnation that then died before taking them are
 //! counted as *lost* (`glide status`), as are buffered messages when the child ends for good.
-//! The count is exact for actors reached only through handles; messages an actor sends to
-//! itself with ractor's timers (`send_interval` on `myself`) are taken without passing the
-//! handle, so for such actors the count is a lower bound. Callers that need to know use
-//! [`Handle::call`], whose reply (or its absence within the timeout) is the receipt.
+//! Messages accepted and not yet taken (in the restart buffer or the running incarnation's
+//! mailbox) are the child's *mailbox depth* (`glide status`); the message a handler is busy
+//! with has been taken and is not part of it.
+//!
+//! Both counts are exact for actors reached only through handles. Messages an actor sends to
+//! itself with ractor's timers (`send_interval` on `myself`) or that reach it through a bare
+//! `ActorRef` are taken without passing the handle; the wrapper cannot tell them apart, so
+//! it counts a take only while a handle message is outstanding. Such a take, made while
+//! handle messages wait, hides one of them until the mailbox next runs dry of handle
+//! messages: for such actors both counts are lower bounds, and the depth reads 0 whenever
+//! no handle message waits. Callers that need to know use [`Handle::call`], whose reply
+//! (or its absence within the timeout) is the receipt.
 
 use std::collections::VecDeque;
 use std::fmt;
@@ -82,13 +90,38 @@ pub enum CallError {
 
 /// Per-incarnation counters, shared by the slot (accepted) and the incarnation's wrapper
 /// (taken).
+///
+/// The slot counts a message as accepted *before* casting it (and takes the count back when
+/// the cast fails), so the wrapper never takes a handle message that is not counted yet;
+/// the wrapper counts a take only while `taken < accepted` (see [`Counters::take`]), so
+/// `taken` never passes `accepted` and messages sent around the handle do not hide a later
+/// backlog for good.
 #[derive(Debug, Default)]
 pub(crate) struct Counters {
-    pub(crate) accepted: AtomicU64,
-    pub(crate) taken: AtomicU64,
+    accepted: AtomicU64,
+    taken: AtomicU64,
 }
 
 impl Counters {
+    /// Count one message as accepted, ahead of the cast that delivers it.
+    fn accept(&self) {
+        self.accepted.fetch_add(1, Ordering::AcqRel);
+    }
+
+    /// Take back an [`Counters::accept`] whose cast failed.
+    fn unaccept(&self) {
+        self.accepted.fetch_sub(1, Ordering::AcqRel);
+    }
+
+    /// The wrapper took a message from the mailbox. Counted only while a handle message is
+    /// outstanding: a take beyond that was of a message that did not pass the handle.
+    pub(crate) fn take(&self) {
+        let accepted = self.accepted.load(Ordering::Acquire);
+        let _ = self.taken.fetch_update(Ordering::AcqRel, Ordering::Acquire, |t| (t < accepted).then_some(t + 1));
+    }
+
+    /// Accepted and not taken yet: the mailbox depth while attached, the messages lost when
+    /// the incarnation died.
     fn unprocessed(&self) -> u64 {
         self.accepted.load(Ordering::Acquire).saturating_sub(self.taken.load(Ordering::Acquire))
     }
@@ -144,20 +177,35 @@ impl<M: Message> Slot<M> {
     pub(crate) fn attach(&self, actor: ActorRef<M>, counters: Arc<Counters>) {
         let mut s = self.lock();
         while let Some(msg) = s.buffer.pop_front() {
+            counters.accept();
             match actor.cast(msg) {
-                Ok(()) => {
-                    counters.accepted.fetch_add(1, Ordering::AcqRel);
-                }
+                Ok(()) => {}
                 Err(MessagingErr::SendErr(msg)) => {
                     // Died already: keep it for the next incarnation.
+                    counters.unaccept();
                     s.buffer.push_front(msg);
                     return;
                 }
-                Err(_) => return,
+                Err(_) => {
+                    counters.unaccept();
+                    return;
+                }
             }
         }
         s.phase = Phase::Attached(actor, counters);
     }
+}
+
+/// A slot's message counts, for `glide status`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct SlotCounts {
+    /// Accepted and never handled (died with an incarnation, or buffered when it closed).
+    pub(crate) lost: u64,
+    /// Refused to senders.
+    pub(crate) refused: u64,
+    /// Accepted and not handled yet: in the restart buffer or the current incarnation's
+    /// mailbox.
+    pub(crate) depth: u64,
 }
 
 /// What the supervisor does to a slot without knowing its message type.
@@ -167,8 +215,8 @@ pub(crate) trait SlotControl: Send + Sync + 'static {
     fn detach(&self) -> u64;
     /// The child ended for good: refuse from now on; buffered messages count as lost.
     fn close(&self) -> u64;
-    /// Lost and refused so far.
-    fn counts(&self) -> (u64, u64);
+    /// Lost and refused so far, and the mailbox depth now.
+    fn counts(&self) -> SlotCounts;
     /// The current incarnation's cell, when attached.
     fn cell(&self) -> Option<ActorCell>;
 }
@@ -196,9 +244,13 @@ impl<M: Message> SlotControl for Slot<M> {
         lost
     }
 
-    fn counts(&self) -> (u64, u64) {
+    fn counts(&self) -> SlotCounts {
         let s = self.lock();
-        (s.lost, s.refused)
+        let in_mailbox = match &s.phase {
+            Phase::Attached(_, c) => c.unprocessed(),
+            Phase::Detached | Phase::Closed => 0,
+        };
+        SlotCounts { lost: s.lost, refused: s.refused, depth: s.buffer.len() as u64 + in_mailbox }
     }
 
     fn cell(&self) -> Option<ActorCell> {
@@ -242,28 +294,30 @@ impl<M: Message> Handle<M> {
     pub fn send(&self, msg: M) -> Result<(), SendError<M>> {
         let mut s = self.slot.lock();
         let msg = match &s.phase {
-            Phase::Attached(actor, counters) => match actor.cast(msg) {
-                Ok(()) => {
-                    counters.accepted.fetch_add(1, Ordering::AcqRel);
-                    return Ok(());
+            Phase::Attached(actor, counters) => {
+                counters.accept();
+                match actor.cast(msg) {
+                    Ok(()) => return Ok(()),
+                    // The incarnation died and its supervisor has not detached the slot yet.
+                    Err(MessagingErr::SendErr(msg)) => {
+                        counters.unaccept();
+                        let lost = match std::mem::replace(&mut s.phase, Phase::Detached) {
+                            Phase::Attached(_, c) => c.unprocessed(),
+                            _ => 0,
+                        };
+                        s.lost += lost;
+                        msg
+                    }
+                    // Only a wrongly typed ref fails this way, and a `Handle<M>` is typed; the
+                    // message is gone, so it is counted and logged rather than hidden.
+                    Err(e) => {
+                        counters.unaccept();
+                        s.lost += 1;
+                        tracing::error!(actor = %self.slot.path, error = %e, "message lost: ractor refused a typed cast");
+                        return Ok(());
+                    }
                 }
-                // The incarnation died and its supervisor has not detached the slot yet.
-                Err(MessagingErr::SendErr(msg)) => {
-                    let lost = match std::mem::replace(&mut s.phase, Phase::Detached) {
-                        Phase::Attached(_, c) => c.unprocessed(),
-                        _ => 0,
-                    };
-                    s.lost += lost;
-                    msg
-                }
-                // Only a wrongly typed ref fails this way, and a `Handle<M>` is typed; the
-                // message is gone, so it is counted and logged rather than hidden.
-                Err(e) => {
-                    s.lost += 1;
-                    tracing::error!(actor = %self.slot.path, error = %e, "message lost: ractor refused a typed cast");
-                    return Ok(());
-                }
-            },
+            }
             Phase::Detached => msg,
             Phase::Closed => {
                 s.refused += 1;

@@ -72,9 +72,20 @@
 //! # Status lines and alarms
 //!
 //! `glide status` shows, per actor, path, state, incarnation, restarts, lost and refused
-//! messages, the last failure and uptime ([`ActorStatus`]), plus the alarms on the tree's
-//! [`AlarmBoard`]: `ctx.alarms().raise("planner/no-path", Severity::Warning, "...")`, and
-//! `clear("planner/no-path")` when it is over.
+//! messages, its mailbox depth (sent through its handle and not handled yet), the counters
+//! it publishes, the last failure and uptime ([`ActorStatus`]), plus the alarms on the
+//! tree's [`AlarmBoard`]: `ctx.alarms().raise("planner/no-path", Severity::Warning, "...")`,
+//! and `clear("planner/no-path")` when it is over.
+//!
+//! A counter is an `Arc<AtomicU64>` the actor increments, attached to its spec with
+//! [`ChildSpec::with_counter`]; it is read on every status query and, being the caller's,
+//! keeps counting across restarts:
+//!
+//! ```ignore
+//! let recomputations = Arc::new(AtomicU64::new(0));
+//! ChildSpec::new("ordering", RestartType::Permanent, factory)
+//!     .with_counter("recomputations", recomputations.clone());
+//! ```
 //!
 //! # Process isolation
 //!
@@ -95,6 +106,7 @@ mod actor;
 mod config;
 mod handle;
 mod hardware;
+mod peer;
 mod registry;
 mod restart;
 mod safe_state;
@@ -107,6 +119,7 @@ pub use actor::{ResetError, ShutdownError, SupervisorMsg};
 pub use config::{ChildPolicy, Isolation, SupervisorConfig};
 pub use handle::{CallError, Handle, SendError};
 pub use hardware::{Adapter, Hardware};
+pub use peer::Peer;
 pub use registry::{ChildKind, LookupError, OsPid, Registry};
 pub use restart::{Backoff, RestartIntensity, RestartLog, RestartType, Strategy};
 pub use safe_state::{OperatorReset, SafeState, SafeStateSet};

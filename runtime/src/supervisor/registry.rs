@@ -8,12 +8,13 @@
 
 use std::any::Any;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, RwLock};
 use std::time::Instant;
 
 use ractor::Message;
 
-use super::handle::{Handle, Slot, SlotControl};
+use super::handle::{Handle, Slot, SlotControl, SlotCounts};
 use super::restart::RestartType;
 use super::status::{ActorStatus, ChildState, Failure};
 
@@ -60,6 +61,9 @@ impl ChildKind {
     }
 }
 
+/// A counter an actor publishes in its status: its name and the caller's atomic.
+pub(crate) type NamedCounter = (&'static str, Arc<AtomicU64>);
+
 /// The supervisor-maintained facts about one child.
 #[derive(Debug)]
 pub(crate) struct ChildRecord {
@@ -74,6 +78,8 @@ pub(crate) struct ChildRecord {
     pub(crate) fault_injected: bool,
     /// The OS process of a process child, while it runs.
     pub(crate) os_pid: Option<u32>,
+    /// The counters the child publishes, read on each status query.
+    pub(crate) counters: Vec<NamedCounter>,
 }
 
 /// Where a process child's shell records the id of the OS process it owns, for
@@ -129,7 +135,7 @@ impl Entry {
     }
 
     fn status(&self) -> ActorStatus {
-        let (lost, refused) = self.control.counts();
+        let SlotCounts { lost, refused, depth } = self.control.counts();
         let r = self.record();
         ActorStatus {
             path: self.path.clone(),
@@ -140,6 +146,8 @@ impl Entry {
             restarts: r.restarts,
             lost_messages: lost,
             refused_messages: refused,
+            mailbox_depth: depth,
+            counters: r.counters.iter().map(|(name, c)| (name.to_string(), c.load(Ordering::Relaxed))).collect(),
             last_failure: r.last_failure.clone(),
             os_pid: r.os_pid,
             uptime_s: match (r.state, r.running_since) {
@@ -198,6 +206,7 @@ impl Registry {
                 running_since: None,
                 fault_injected: false,
                 os_pid: None,
+                counters: Vec::new(),
             })),
         };
         let mut inner = self.inner.write().unwrap_or_else(|p| p.into_inner());

@@ -4,13 +4,14 @@
 use std::future::Future;
 use std::panic::AssertUnwindSafe;
 use std::pin::Pin;
+use std::sync::atomic::AtomicU64;
 use std::sync::Arc;
 use std::time::Duration;
 
 use ractor::{Actor, ActorCell, Message};
 
 use super::handle::{Counters, Handle, Slot};
-use super::registry::{ChildKind, Entry, LookupError, OsPid, Registry};
+use super::registry::{ChildKind, Entry, LookupError, NamedCounter, OsPid, Registry};
 use super::restart::{Backoff, RestartIntensity, RestartType, Strategy};
 use super::tree::TreeView;
 use super::wrapper::Supervised;
@@ -181,6 +182,8 @@ pub struct ChildSpec {
     pub(crate) shutdown_timeout: Option<Duration>,
     pub(crate) buffer: Option<usize>,
     pub(crate) kind: ChildKind,
+    /// Published in the child's status, in the order added, names unique.
+    pub(crate) counters: Vec<NamedCounter>,
     /// `None` for a nested supervisor: its starter is made when the tree is built.
     pub(crate) starter: Option<Arc<dyn Starter>>,
     pub(crate) nested: Option<SupervisorSpec>,
@@ -194,6 +197,7 @@ impl std::fmt::Debug for ChildSpec {
             .field("intensity", &self.intensity)
             .field("backoff", &self.backoff)
             .field("kind", &self.kind)
+            .field("counters", &self.counters.iter().map(|(name, _)| *name).collect::<Vec<_>>())
             .finish()
     }
 }
@@ -216,6 +220,7 @@ impl ChildSpec {
             shutdown_timeout: None,
             buffer: None,
             kind: ChildKind::Actor,
+            counters: Vec::new(),
             starter: Some(Arc::new(ActorStarter::<A> { factory: Box::new(factory) })),
             nested: None,
         }
@@ -232,6 +237,7 @@ impl ChildSpec {
             shutdown_timeout: None,
             buffer: None,
             kind: ChildKind::Supervisor,
+            counters: Vec::new(),
             starter: None,
             nested: Some(spec),
         }
@@ -266,6 +272,19 @@ impl ChildSpec {
     /// process; shown as `process` in `glide status`).
     pub fn as_process(mut self) -> Self {
         self.kind = ChildKind::Process;
+        self
+    }
+
+    /// Publish `counter` in the child's status (`glide status`) as `name`: its value is
+    /// read on each status query. The atomic is the caller's, so it keeps counting across
+    /// the child's restarts; the actor (or anything it shares the atomic with) increments
+    /// it, and it is meant to only grow. Adding a second counter under the same name
+    /// replaces the first.
+    pub fn with_counter(mut self, name: &'static str, counter: Arc<AtomicU64>) -> Self {
+        match self.counters.iter_mut().find(|(n, _)| *n == name) {
+            Some(slot) => slot.1 = counter,
+            None => self.counters.push((name, counter)),
+        }
         self
     }
 

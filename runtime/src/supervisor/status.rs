@@ -79,6 +79,16 @@ pub struct ActorStatus {
     pub lost_messages: u64,
     /// Messages refused to senders while it could not take them (buffer full or stopped).
     pub refused_messages: u64,
+    /// Messages sent through its handle and not handled yet: in the restart buffer or the
+    /// running incarnation's mailbox. The message its handler is busy with is not counted,
+    /// nor are messages lost with a dead incarnation (those are in `lost_messages`). A
+    /// lower bound for actors that also take messages sent around the handle (see `Handle`).
+    #[serde(default)]
+    pub mailbox_depth: u64,
+    /// The counters the actor publishes ([`super::ChildSpec::with_counter`]), by name, read
+    /// when the status was taken.
+    #[serde(default)]
+    pub counters: BTreeMap<String, u64>,
     /// The last failure.
     pub last_failure: Option<Failure>,
     /// The OS process id of a `process` child while its process runs.
@@ -188,5 +198,22 @@ mod tests {
         assert!(board.clear("camera/stale"));
         assert!(!board.clear("camera/stale"));
         assert_eq!(board.snapshot().len(), 1);
+    }
+
+    /// A status from a process that predates the load fields still reads: depth 0, no
+    /// counters.
+    #[test]
+    fn actor_status_without_load_fields_reads_with_defaults() {
+        let line = r#"{"path":"ugv/planner","kind":"actor","restart":"permanent","state":"running",
+            "incarnation":1,"restarts":0,"lost_messages":0,"refused_messages":0,"last_failure":null,
+            "uptime_s":3.5}"#;
+        let st: ActorStatus = serde_json::from_str(line).unwrap();
+        assert_eq!((st.mailbox_depth, st.counters.len()), (0, 0));
+        let mut with = st.clone();
+        with.mailbox_depth = 4;
+        with.counters.insert("recomputations".into(), 3);
+        let json = serde_json::to_string(&with).unwrap();
+        assert!(json.contains(r#""mailbox_depth":4,"counters":{"recomputations":3}"#), "{json}");
+        assert_eq!(serde_json::from_str::<ActorStatus>(&json).unwrap(), with);
     }
 }

@@ -219,7 +219,8 @@ fn valid_name(s: &str) -> bool {
 fn plan(registry: &Registry, path: &str, spec: SupervisorSpec) -> Result<SupervisorPlan, TreeError> {
     let mut children = Vec::with_capacity(spec.children.len());
     for child in spec.children {
-        let ChildSpec { name, restart, intensity, backoff, shutdown_timeout, buffer, kind, starter, nested } = child;
+        let ChildSpec { name, restart, intensity, backoff, shutdown_timeout, buffer, kind, counters, starter, nested } =
+            child;
         if !valid_name(&name) {
             return Err(TreeError::InvalidName(name));
         }
@@ -233,6 +234,7 @@ fn plan(registry: &Registry, path: &str, spec: SupervisorSpec) -> Result<Supervi
             (None, Some(nested)) => {
                 // The supervisor's entry comes before its children's: status lists depth first.
                 let entry = registry.insert::<SupervisorMsg>(child_path.clone(), kind, restart, buffer).0;
+                entry.record().counters = counters;
                 let sub = plan(registry, &child_path, nested)?;
                 // A supervisor stops its children one after the other: give it their time.
                 let timeout: Duration =
@@ -252,6 +254,7 @@ fn plan(registry: &Registry, path: &str, spec: SupervisorSpec) -> Result<Supervi
             (None, None) => return Err(TreeError::InvalidName(name)),
         };
         let entry = starter.register(registry, child_path.clone(), kind, restart, buffer);
+        entry.record().counters = counters;
         children.push(PlannedChild {
             path: child_path,
             restart,

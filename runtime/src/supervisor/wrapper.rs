@@ -1,8 +1,7 @@
 //! The thin actor every supervised child runs inside: it delegates each callback to the
-//! child's own actor and counts the messages taken, so the supervisor can tell how many an
-//! incarnation left unprocessed in its mailbox when it died.
+//! child's own actor and counts the messages taken, so the slot can tell how many wait in
+//! the mailbox (`glide status`) and how many an incarnation left unprocessed when it died.
 
-use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use ractor::{Actor, ActorProcessingErr, ActorRef, SupervisionEvent};
@@ -42,8 +41,9 @@ impl<A: Actor> Actor for Supervised<A> {
         state: &mut Self::State,
     ) -> Result<(), ActorProcessingErr> {
         // Counted before handling: the message that makes the handler fail is the cause of
-        // the failure, not a lost message.
-        self.counters.taken.fetch_add(1, Ordering::AcqRel);
+        // the failure, not a lost message, and the message being handled is out of the
+        // mailbox (not part of its depth).
+        self.counters.take();
         self.inner.handle(myself, message, state).await
     }
 

@@ -2,16 +2,20 @@
 //! [`CanBus`], feeding it the frames, commands and requests that arrived in between.
 //!
 //! [`spawn_loop`] starts the loop as a tokio task and returns a [`DbwHandle`];
-//! [`DriveByWireActor`] is the same loop as a ractor actor for the supervision tree. It must
-//! restart with no backoff: while it is down nobody commands the brake.
+//! [`DriveByWireActor`] is the same loop as a ractor actor for the supervision tree, and
+//! [`child`] its child spec in a vehicle's tree (with the brake-hold safe state,
+//! [`UgvBrakeHold`]). It must restart with no backoff: while it is down nobody commands the
+//! brake.
 
 mod ractor_actor;
 mod shell;
+mod tree;
 
 pub use ractor_actor::{
     alarm_key, DbwActorMsg, DbwActorState, DriveByWireActor, DriveByWireArgs, FirmwareMemory, SafeStateProbe,
 };
 pub use shell::{run_loop, DbwExit};
+pub use tree::{child, DbwPeerMsg, SharedPacmod, UgvBrakeHold, CHILD_NAME};
 
 use glide_messages::local::ControlCommand;
 use tokio::sync::{mpsc, watch};

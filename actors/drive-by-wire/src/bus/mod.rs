@@ -8,12 +8,16 @@
 
 mod candump;
 mod logged;
+#[cfg(feature = "shell")]
 mod socket;
+#[cfg(feature = "shell")]
 mod vehicle;
 
 pub use candump::{replay, CandumpWriter, ReplayError, ReplayedFrame};
 pub use logged::LoggedBus;
+#[cfg(feature = "shell")]
 pub use socket::SocketCanBus;
+#[cfg(feature = "shell")]
 pub use vehicle::{open_bus, DbwBus, OpenBusError, VehicleBus};
 
 use std::future::Future;

@@ -1,6 +1,6 @@
 //! Turning one period's actuation into PACMOD frames, in the order they go on the bus.
 
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::codec::{
     CommandFlags, FirmwareSupport, Gear, GlobalCmd, GlobalRpt2, PacmodFrame, Pedal, PedalCmd, RollingCounter,

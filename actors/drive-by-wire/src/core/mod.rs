@@ -15,7 +15,7 @@ pub use reports::{ReportBook, Seen};
 pub use status::{Alarm, DbwStatus, EngageRefusal, HoldReason, Mode};
 
 use glide_messages::local::ControlCommand;
-use glide_runtime::config::UgvParams;
+use glide_params::UgvParams;
 
 use crate::codec::{self, firmware_support, FirmwareSupport, Gear, PacmodFrame, RollingCounter};
 use crate::config::DriveByWireConfig;

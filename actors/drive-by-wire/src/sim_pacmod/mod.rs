@@ -14,8 +14,10 @@
 //! * reports at 30 Hz (VEHICLE_SPEED_RPT from the speed it is told), SOFTWARE_VERSION_RPT
 //!   once a second (and with the first reports).
 
+#[cfg(feature = "shell")]
 mod bus;
 
+#[cfg(feature = "shell")]
 pub use bus::SimPacmodBus;
 
 use crate::codec::{

@@ -1,0 +1,203 @@
+//! The UGV's flow for the lock-step executor: the role's wiring, every core as a node, and
+//! the sinks towards the simulated hardware (the actuator's latest command, the fleet link's
+//! outbox).
+
+use glide_mapping::node::{GridUpdate, MappingNode};
+use glide_messages::local::{ControlCommand, Plan};
+use glide_messages::{VehicleId, WireMessage};
+use glide_ordering::node::OrderingNode;
+use glide_planner::core::PlannerCore;
+use glide_recovery::node::{RecoveryNode, RecoveryOut};
+use glide_scout_tasking::node::ScoutTaskingNode;
+use glide_tracking::node::{TrackingNode, TrackingOut};
+use glide_tracking::Arrival;
+
+use super::{Delivery, UgvConfig, UgvOutput, UgvWiring};
+use crate::lockstep::Flow;
+use crate::Edge;
+
+/// The UGV's nodes, in rank order (the lock-step executor's canonical order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum UgvNode {
+    /// The mapping core.
+    Mapping,
+    /// The planner core.
+    Planner,
+    /// The ordering core.
+    Ordering,
+    /// The scout-tasking core.
+    ScoutTasking,
+    /// The tracking controller.
+    Tracking,
+    /// The recovery watchdog.
+    Recovery,
+    /// The actuator's command (drive-by-wire).
+    DriveByWire,
+    /// The host's grid service.
+    GridService,
+    /// The mission's progress.
+    Progress,
+    /// The fleet link's outbox.
+    Link,
+}
+
+impl UgvNode {
+    /// Every node, in rank order.
+    pub const ALL: [UgvNode; 10] = [
+        UgvNode::Mapping,
+        UgvNode::Planner,
+        UgvNode::Ordering,
+        UgvNode::ScoutTasking,
+        UgvNode::Tracking,
+        UgvNode::Recovery,
+        UgvNode::DriveByWire,
+        UgvNode::GridService,
+        UgvNode::Progress,
+        UgvNode::Link,
+    ];
+
+    /// The node a delivery goes to.
+    pub fn of(d: &Delivery) -> UgvNode {
+        match d {
+            Delivery::Mapping(_) => UgvNode::Mapping,
+            Delivery::Planner(_) => UgvNode::Planner,
+            Delivery::Ordering(_) => UgvNode::Ordering,
+            Delivery::ScoutTasking(_) => UgvNode::ScoutTasking,
+            Delivery::Tracking(_) => UgvNode::Tracking,
+            Delivery::Recovery(_) => UgvNode::Recovery,
+            Delivery::DriveByWire(_) => UgvNode::DriveByWire,
+            Delivery::GridService(_) => UgvNode::GridService,
+            Delivery::VictimReached(_) => UgvNode::Progress,
+            Delivery::Link(_) => UgvNode::Link,
+        }
+    }
+}
+
+/// What the flow's sinks hold for the simulated hardware and for an observer.
+#[derive(Debug, Clone, Default)]
+pub struct UgvSinks {
+    /// The actuator's latest arbitrated command (drive-by-wire takes it each period).
+    pub command: Option<ControlCommand>,
+    /// Messages for the fleet link, oldest first (the caller sends and clears them).
+    pub outbox: Vec<WireMessage>,
+    /// Arrivals tracking reported.
+    pub arrivals: Vec<Arrival>,
+    /// The latest plan.
+    pub plan: Option<Plan>,
+    /// Plans made.
+    pub plans: u32,
+    /// Recovery requests sent to the fleet.
+    pub recovery_requests: u32,
+    /// Mapping inputs rejected.
+    pub rejected: u64,
+}
+
+/// The UGV's flow: wiring, nodes and sinks.
+#[derive(Debug)]
+pub struct UgvFlow {
+    wiring: UgvWiring,
+    /// The mapping node.
+    pub mapping: MappingNode,
+    planner: PlannerCore,
+    plan_seq: u64,
+    /// The ordering node.
+    pub ordering: OrderingNode,
+    scout_tasking: Option<ScoutTaskingNode>,
+    tracking: TrackingNode,
+    /// The recovery node.
+    pub recovery: RecoveryNode,
+    /// What the sinks hold.
+    pub sinks: UgvSinks,
+}
+
+impl UgvFlow {
+    /// The flow of vehicle `me` under `cfg`, tasking scout `scout` when there is one.
+    pub fn new(cfg: &UgvConfig, me: VehicleId, boot_epoch: u64, scout: Option<VehicleId>) -> Self {
+        Self {
+            wiring: UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery),
+            mapping: MappingNode::new(cfg.mapping.clone(), &cfg.ugv),
+            planner: PlannerCore::new(cfg.planner.clone(), &cfg.ugv),
+            plan_seq: 0,
+            ordering: OrderingNode::new(cfg.ordering.clone(), &cfg.ugv),
+            scout_tasking: scout.map(|s| ScoutTaskingNode::new(cfg.scout_tasking.clone(), me, boot_epoch, s)),
+            tracking: TrackingNode::new(cfg.tracking.clone(), &cfg.ugv),
+            recovery: RecoveryNode::new(cfg.recovery.clone(), &cfg.ugv, me, boot_epoch),
+            sinks: UgvSinks::default(),
+        }
+    }
+
+    /// Tracking's tick period, microseconds.
+    pub fn tracking_period_us(&self) -> u64 {
+        self.tracking.period_us()
+    }
+
+    /// Scout tasking's tick period, microseconds (`None` without a scout).
+    pub fn scout_tasking_period_us(&self) -> Option<u64> {
+        self.scout_tasking.as_ref().map(ScoutTaskingNode::period_us)
+    }
+
+    /// The victims known so far.
+    pub fn victims(&self) -> &[glide_messages::Point2] {
+        self.wiring.victims()
+    }
+}
+
+impl Flow for UgvFlow {
+    type Delivery = Delivery;
+    type Output = UgvOutput;
+
+    fn node_count(&self) -> usize {
+        UgvNode::ALL.len()
+    }
+
+    fn node_of(&self, d: &Delivery) -> usize {
+        UgvNode::of(d) as usize
+    }
+
+    fn route(&mut self, out: UgvOutput, deliver: &mut dyn FnMut(Edge, Delivery)) {
+        self.wiring.route(out, deliver);
+    }
+
+    fn handle(&mut self, now_us: u64, d: Delivery, emit: &mut dyn FnMut(UgvOutput)) {
+        match d {
+            Delivery::Mapping(m) => {
+                if self.mapping.handle(now_us, m, &mut |g: GridUpdate| emit(UgvOutput::Grid(g))).is_err() {
+                    self.sinks.rejected += 1;
+                }
+            }
+            Delivery::Planner(input) => {
+                // As the planner's shell: every input takes the next plan number.
+                self.plan_seq += 1;
+                if let Some(plan) = self.planner.on(input, self.plan_seq, now_us) {
+                    self.sinks.plans += 1;
+                    self.sinks.plan = Some(plan.clone());
+                    emit(UgvOutput::Plan(plan));
+                }
+            }
+            Delivery::Ordering(m) => self.ordering.handle(now_us, m, &mut |o| emit(UgvOutput::Order(o))),
+            Delivery::ScoutTasking(m) => {
+                if let Some(node) = &mut self.scout_tasking {
+                    node.handle(now_us, m, &mut |task| emit(UgvOutput::Outbound(task)));
+                }
+            }
+            Delivery::Tracking(m) => self.tracking.handle(now_us, m, &mut |o| match o {
+                TrackingOut::Command(c) => emit(UgvOutput::Command(c)),
+                TrackingOut::Arrival(a) => emit(UgvOutput::Arrival(a)),
+            }),
+            Delivery::Recovery(m) => {
+                let requests = &mut self.sinks.recovery_requests;
+                self.recovery.handle(now_us, m, &mut |o| match o {
+                    RecoveryOut::Request(msg) => {
+                        *requests += 1;
+                        emit(UgvOutput::Outbound(msg));
+                    }
+                    RecoveryOut::Step { answered, step } => emit(UgvOutput::Recovery { answered, step }),
+                });
+            }
+            Delivery::DriveByWire(c) => self.sinks.command = Some(c),
+            Delivery::GridService(_) => {}
+            Delivery::VictimReached(a) => self.sinks.arrivals.push(a),
+            Delivery::Link(msg) => self.sinks.outbox.push(msg),
+        }
+    }
+}

@@ -1,0 +1,32 @@
+//! The ground vehicle's data flow.
+//!
+//! ```text
+//! pose source ──pose──▶ mapping, planner, ordering, scout tasking (body centre);
+//!                       tracking, recovery (rear axle); clearance on the window ──▶ recovery
+//! LiDAR ──window──▶ mapping
+//! fleet link ──obstacle reports, observed areas──▶ mapping; victim detections ──▶ victim list ──▶ ordering
+//! mapping ──grid──▶ planner, ordering, the host's grid service
+//! ordering ──order──▶ planner (first victim), scout tasking (first and second)
+//! planner ──plan──▶ tracking (rear-axle poses), scout tasking; its status ──▶ recovery
+//! tracking ──command──▶ recovery ──arbitrated command──▶ drive-by-wire
+//!                                 ──blocking area──▶ mapping (held as the vehicle's own evidence)
+//!                                 ──replan──▶ planner
+//! tracking ──arrival──▶ ordering (the victim is done), the mission's progress
+//! ```
+//!
+//! Arbitration is explicit: recovery answers every tracking command, and the actuator gets
+//! recovery's override while it has one, tracking's command otherwise. No command reaches
+//! drive-by-wire without passing recovery, so a recovery that is restarting leaves the
+//! actuator without commands and its deadman brakes.
+
+mod clearance;
+mod config;
+mod flow;
+mod victims;
+mod wiring;
+
+pub use clearance::{clearance, LOOK_M};
+pub use config::UgvConfig;
+pub use flow::{UgvFlow, UgvNode, UgvSinks};
+pub use victims::{VictimList, SAME_VICTIM_M};
+pub use wiring::{arbitrate, Delivery, UgvOutput, UgvWiring};

@@ -1,0 +1,306 @@
+//! The UGV's wiring: every core output, and where it goes.
+
+use glide_mapping::node::{GridUpdate, MappingMsg};
+use glide_mapping::LidarWindow;
+use glide_messages::grid::GridView;
+use glide_messages::local::{ControlCommand, Plan};
+use glide_messages::{Point2, Pose2, WireMessage};
+use glide_ordering::node::{OrderUpdate, OrderingMsg};
+use glide_params::UgvParams;
+use glide_planner::core::PlannerInput;
+use glide_recovery::node::RecoveryMsg;
+use glide_recovery::{RecoveryConfig, RecoveryStep};
+use glide_scout_tasking::node::ScoutTaskingMsg;
+use glide_tracking::node::TrackingMsg;
+use glide_tracking::{Arrival, TrackingConfig};
+
+use super::clearance::clearance;
+use super::victims::VictimList;
+use crate::Edge;
+
+/// An output of one of the UGV's cores or sources.
+#[derive(Debug, Clone)]
+pub enum UgvOutput {
+    /// The pose source: the body-centre pose and the measured speed, m/s.
+    Pose {
+        /// Body-centre pose, fleet ENU.
+        pose: Pose2,
+        /// Measured speed, m/s.
+        speed_mps: f64,
+    },
+    /// The LiDAR: a local occupancy window around the vehicle.
+    Lidar(LidarWindow),
+    /// A message from another vehicle over the fleet link.
+    Fleet(WireMessage),
+    /// Victims known from the mission's start (a mission file, the simulated world).
+    KnownVictims(Vec<Point2>),
+    /// Mapping: the planning window after a change.
+    Grid(GridUpdate),
+    /// Ordering: a changed visit order.
+    Order(OrderUpdate),
+    /// Planner: a new plan (body-centre poses).
+    Plan(Plan),
+    /// Tracking: the command of one control period.
+    Command(ControlCommand),
+    /// Tracking: the plan's goal was reached.
+    Arrival(Arrival),
+    /// A core's message for the other vehicles (a recovery request, a scout task).
+    Outbound(WireMessage),
+    /// Recovery: its step answering one tracking command.
+    Recovery {
+        /// The tracking command the step answered.
+        answered: ControlCommand,
+        /// The step.
+        step: RecoveryStep,
+    },
+}
+
+/// An input to one of the UGV's cores or sinks.
+#[derive(Debug, Clone)]
+pub enum Delivery {
+    /// To mapping.
+    Mapping(MappingMsg),
+    /// To the planner.
+    Planner(PlannerInput),
+    /// To ordering.
+    Ordering(OrderingMsg),
+    /// To scout tasking.
+    ScoutTasking(ScoutTaskingMsg),
+    /// To tracking.
+    Tracking(TrackingMsg),
+    /// To recovery.
+    Recovery(RecoveryMsg),
+    /// The arbitrated command, to drive-by-wire.
+    DriveByWire(ControlCommand),
+    /// The planning window, to the host's grid service (and any viewer).
+    GridService(GridUpdate),
+    /// A victim reached, to the mission's progress.
+    VictimReached(Arrival),
+    /// A message for the other vehicles, to the fleet link.
+    Link(WireMessage),
+}
+
+/// The command the actuator gets for one tracking command: recovery's override while it
+/// owns the vehicle, tracking's command otherwise.
+pub fn arbitrate(tracking: ControlCommand, step: &RecoveryStep) -> ControlCommand {
+    step.command.unwrap_or(tracking)
+}
+
+/// The UGV's wiring: routes every [`UgvOutput`] to the inputs it feeds. It keeps the state
+/// the transformations need (the latest window for the clearance, the victim list), nothing
+/// else.
+#[derive(Debug, Clone)]
+pub struct UgvWiring {
+    ugv: UgvParams,
+    arrival_radius_m: f64,
+    blocked_hold_us: u64,
+    grid: Option<GridUpdate>,
+    victims: VictimList,
+}
+
+impl UgvWiring {
+    /// The wiring for a vehicle of `ugv`'s geometry; victims count as reached within
+    /// tracking's arrival radius, and recovery's blocking area is held for its
+    /// `blocked_hold_s`.
+    pub fn new(ugv: &UgvParams, tracking: &TrackingConfig, recovery: &RecoveryConfig) -> Self {
+        Self {
+            ugv: ugv.clone(),
+            arrival_radius_m: tracking.arrival_radius_m,
+            blocked_hold_us: (recovery.blocked_hold_s * 1e6).round() as u64,
+            grid: None,
+            victims: VictimList::default(),
+        }
+    }
+
+    /// The victims known so far.
+    pub fn victims(&self) -> &[Point2] {
+        self.victims.all()
+    }
+
+    /// Route `out` to every input it feeds, in a fixed order, through `deliver`.
+    pub fn route(&mut self, out: UgvOutput, deliver: &mut dyn FnMut(Edge, Delivery)) {
+        use Delivery as D;
+        use Edge::{Event, Latest};
+        match out {
+            UgvOutput::Pose { pose, speed_mps } => {
+                let rear = self.ugv.rear_axle_of(pose);
+                deliver(Latest, D::Mapping(MappingMsg::Pose(pose)));
+                deliver(Latest, D::Planner(PlannerInput::Pose(pose)));
+                deliver(Latest, D::Ordering(OrderingMsg::Pose(pose)));
+                deliver(Latest, D::ScoutTasking(ScoutTaskingMsg::Pose(pose, speed_mps)));
+                // Pure pursuit steers the rear axle; the blocking area is measured from it.
+                deliver(Latest, D::Tracking(TrackingMsg::Pose(rear, speed_mps)));
+                deliver(Latest, D::Recovery(RecoveryMsg::Pose(rear)));
+                if let Some(g) = &self.grid {
+                    let view = GridView { geometry: g.geometry, cells: &g.cells };
+                    let (ahead_m, behind_m) = clearance(&view, pose, self.ugv.length_m / 2.0);
+                    deliver(Latest, D::Recovery(RecoveryMsg::Clearance { ahead_m, behind_m }));
+                }
+            }
+            UgvOutput::Lidar(w) => deliver(Latest, D::Mapping(MappingMsg::Lidar(w))),
+            UgvOutput::Fleet(msg) => match msg {
+                WireMessage::ObstacleReport(r) => deliver(Event, D::Mapping(MappingMsg::Obstacle(r))),
+                WireMessage::ObservedArea(a) => deliver(Event, D::Mapping(MappingMsg::Observed(a))),
+                WireMessage::VictimDetection(d) if self.victims.add_detection(&d) => {
+                    tracing::info!(x = d.position.x, y = d.position.y, from = %d.meta.source, "victim reported by the fleet");
+                    deliver(Event, D::Ordering(OrderingMsg::Victims(self.victims.all().to_vec())));
+                }
+                // Known victims again, heartbeats, vehicle states, recovery requests (for the
+                // operator's tools).
+                _ => {}
+            },
+            UgvOutput::KnownVictims(list) => {
+                let mut added = false;
+                for v in list {
+                    added |= self.victims.add(v, 0.0);
+                }
+                if added {
+                    deliver(Event, D::Ordering(OrderingMsg::Victims(self.victims.all().to_vec())));
+                }
+            }
+            UgvOutput::Grid(update) => {
+                // Every window carries its change box: the planner's replan rule and
+                // ordering's leg check need each one, so these edges are events.
+                deliver(Latest, D::GridService(update.clone()));
+                deliver(
+                    Event,
+                    D::Ordering(OrderingMsg::Map {
+                        change: update.change,
+                        geometry: update.geometry,
+                        cells: update.cells.clone(),
+                    }),
+                );
+                deliver(Event, D::Planner(PlannerInput::Map(update.clone())));
+                self.grid = Some(update);
+            }
+            UgvOutput::Order(o) => {
+                deliver(Event, D::Planner(PlannerInput::Target(o.first_victim())));
+                deliver(Latest, D::ScoutTasking(ScoutTaskingMsg::Order(o.first_victim(), o.second_victim())));
+            }
+            UgvOutput::Plan(plan) => {
+                deliver(Latest, D::ScoutTasking(ScoutTaskingMsg::Plan(plan.clone())));
+                deliver(Event, D::Recovery(RecoveryMsg::PlanStatus(plan.status)));
+                let mut rear = plan;
+                for p in &mut rear.poses {
+                    *p = self.ugv.rear_axle_of(*p);
+                }
+                deliver(Event, D::Tracking(TrackingMsg::Plan(rear)));
+            }
+            UgvOutput::Command(c) => deliver(Event, D::Recovery(RecoveryMsg::Command(c))),
+            UgvOutput::Outbound(msg) => deliver(Event, D::Link(msg)),
+            UgvOutput::Arrival(a) => {
+                deliver(Event, D::Ordering(OrderingMsg::Arrived { goal: a.goal, max_m: self.arrival_radius_m }));
+                deliver(Event, D::VictimReached(a));
+            }
+            UgvOutput::Recovery { answered, step } => {
+                deliver(Latest, D::DriveByWire(arbitrate(answered, &step)));
+                if let Some(area) = step.blocked {
+                    let footprint = area.corners.to_vec();
+                    deliver(Event, D::Mapping(MappingMsg::Blocked { footprint, hold_us: self.blocked_hold_us }));
+                }
+                if step.replan {
+                    deliver(Event, D::Planner(PlannerInput::Replan));
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glide_messages::local::PlanStatus;
+    use glide_recovery::BlockingArea;
+
+    use super::*;
+
+    fn wiring() -> UgvWiring {
+        UgvWiring::new(&UgvParams::default(), &TrackingConfig::default(), &RecoveryConfig::default())
+    }
+
+    fn route(w: &mut UgvWiring, out: UgvOutput) -> Vec<(Edge, Delivery)> {
+        let mut got = Vec::new();
+        w.route(out, &mut |e, d| got.push((e, d)));
+        got
+    }
+
+    fn drive(speed: f64) -> ControlCommand {
+        ControlCommand { stamp_us: 0, target_speed_mps: speed, road_wheel_angle_rad: 0.0, brake: 0.0 }
+    }
+
+    #[test]
+    fn the_actuator_gets_recoverys_override_and_tracking_otherwise() {
+        let mut w = wiring();
+        let pass = route(&mut w, UgvOutput::Recovery { answered: drive(1.5), step: RecoveryStep::default() });
+        assert!(matches!(pass[..], [(Edge::Latest, Delivery::DriveByWire(c))] if c == drive(1.5)));
+        let area = BlockingArea::ahead_of(Pose2::new(0.0, 0.0, 0.0), 3.0, 4.5, 1.0);
+        let step = RecoveryStep { command: Some(drive(-0.5)), blocked: Some(area), replan: true, request: None };
+        let over = route(&mut w, UgvOutput::Recovery { answered: drive(1.5), step });
+        assert!(matches!(over[0], (Edge::Latest, Delivery::DriveByWire(c)) if c == drive(-0.5)));
+        let hold = (RecoveryConfig::default().blocked_hold_s * 1e6) as u64;
+        assert!(matches!(&over[1], (Edge::Event, Delivery::Mapping(MappingMsg::Blocked { footprint, hold_us }))
+            if footprint[..] == area.corners[..] && *hold_us == hold));
+        assert!(matches!(over[2], (Edge::Event, Delivery::Planner(PlannerInput::Replan))));
+    }
+
+    #[test]
+    fn only_recovery_commands_the_actuator() {
+        let mut w = wiring();
+        let plan = Plan {
+            seq: 1,
+            stamp_us: 0,
+            status: PlanStatus::ReachesGoal,
+            goal: Point2::new(10.0, 0.0),
+            poses: vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(10.0, 0.0, 0.0)],
+        };
+        let outputs = [
+            UgvOutput::Pose { pose: Pose2::new(1.0, 2.0, 0.5), speed_mps: 1.0 },
+            UgvOutput::Plan(plan),
+            UgvOutput::Command(drive(2.0)),
+            UgvOutput::KnownVictims(vec![Point2::new(5.0, 5.0)]),
+            UgvOutput::Arrival(Arrival { plan_seq: 1, goal: Point2::new(5.0, 5.0), at_s: 3.0 }),
+        ];
+        for out in outputs {
+            let got = route(&mut w, out);
+            assert!(!got.iter().any(|(_, d)| matches!(d, Delivery::DriveByWire(_))), "{got:?}");
+        }
+    }
+
+    #[test]
+    fn tracking_and_recovery_work_on_the_rear_axle_the_rest_on_the_body_centre() {
+        let ugv = UgvParams::default();
+        let mut w = wiring();
+        let pose = Pose2::new(10.0, 5.0, std::f64::consts::FRAC_PI_2);
+        let rear = ugv.rear_axle_of(pose);
+        assert!((rear.y - (5.0 - ugv.wheelbase_m / 2.0)).abs() < 1e-12 && (rear.x - 10.0).abs() < 1e-12);
+        for (_, d) in route(&mut w, UgvOutput::Pose { pose, speed_mps: 0.5 }) {
+            match d {
+                Delivery::Tracking(TrackingMsg::Pose(p, _)) | Delivery::Recovery(RecoveryMsg::Pose(p)) => {
+                    assert_eq!(p, rear)
+                }
+                Delivery::Mapping(MappingMsg::Pose(p)) | Delivery::Planner(PlannerInput::Pose(p)) => {
+                    assert_eq!(p, pose)
+                }
+                _ => {}
+            }
+        }
+        let plan = Plan {
+            seq: 2,
+            stamp_us: 0,
+            status: PlanStatus::ReachesGoal,
+            goal: Point2::new(10.0, 20.0),
+            poses: vec![pose],
+        };
+        let got = route(&mut w, UgvOutput::Plan(plan));
+        assert!(got.iter().any(|(e, d)| *e == Edge::Event
+            && matches!(d, Delivery::Tracking(TrackingMsg::Plan(p)) if p.poses == vec![rear])));
+    }
+
+    #[test]
+    fn a_victim_reported_twice_reaches_ordering_once() {
+        let mut w = wiring();
+        let first = route(&mut w, UgvOutput::KnownVictims(vec![Point2::new(5.0, 5.0), Point2::new(5.3, 5.0)]));
+        assert!(matches!(&first[..], [(Edge::Event, Delivery::Ordering(OrderingMsg::Victims(v)))] if v.len() == 1));
+        assert!(route(&mut w, UgvOutput::KnownVictims(vec![Point2::new(5.0, 5.4)])).is_empty());
+        assert_eq!(w.victims(), &[Point2::new(5.0, 5.0)]);
+    }
+}

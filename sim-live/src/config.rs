@@ -1,0 +1,86 @@
+//! `[live]`: the simulated world of `glide run --simulate`.
+
+use std::path::{Path, PathBuf};
+
+use glide_runtime::config::{Validate, Validator};
+use glide_sim::world::{StartEntry, VictimEntry, WorldFile};
+use glide_sim::{World, WorldError};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the live simulated world (read only with `--simulate`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LiveConfig {
+    /// A world file (config/worlds/*.toml), relative to the working directory. None: an
+    /// open field of `field_m` with the vehicle at `start` and the `victims` below.
+    pub world: Option<PathBuf>,
+    /// Side of the open field when no world file is given, metres.
+    pub field_m: f64,
+    /// Start `[x, y, heading_deg]` in the open field.
+    pub start: [f64; 3],
+    /// Victims `[[x, y], ...]` in the open field (ignored with a world file, which has its own).
+    pub victims: Vec<[f64; 2]>,
+    /// World steps per second (vehicle model, pose out).
+    pub rate_hz: f64,
+    /// LiDAR windows per second.
+    pub lidar_rate_hz: f64,
+    /// Side of the square LiDAR window, metres (the paper's 10 m).
+    pub lidar_window_m: f64,
+    /// Ask drive-by-wire to engage when PACMOD stands by (the safety driver's button).
+    pub engage: bool,
+}
+
+impl Default for LiveConfig {
+    fn default() -> Self {
+        Self {
+            world: None,
+            field_m: 100.0,
+            start: [50.0, 50.0, 0.0],
+            victims: Vec::new(),
+            rate_hz: 50.0,
+            lidar_rate_hz: 10.0,
+            lidar_window_m: 10.0,
+            engage: true,
+        }
+    }
+}
+
+impl LiveConfig {
+    /// The world to simulate: the file, or the open field.
+    pub fn load_world(&self) -> Result<World, WorldError> {
+        match &self.world {
+            Some(p) => World::load(Path::new(p)),
+            None => Ok(World::from_file(&WorldFile {
+                name: "open-field".into(),
+                bounds_m: [self.field_m, self.field_m],
+                start: StartEntry { x: self.start[0], y: self.start[1], heading_deg: self.start[2] },
+                victims: self.victims.iter().map(|v| VictimEntry { x: v[0], y: v[1] }).collect(),
+                obstacles: Vec::new(),
+            })),
+        }
+    }
+}
+
+impl Validate for LiveConfig {
+    fn validate(&self, v: &mut Validator) {
+        if let Some(p) = &self.world {
+            v.check("world", p.is_file(), format!("no world file at {}", p.display()));
+        }
+        v.range("field_m", self.field_m, 10.0, 10_000.0);
+        v.check(
+            "start",
+            self.start.iter().all(|x| x.is_finite())
+                && (0.0..=self.field_m).contains(&self.start[0])
+                && (0.0..=self.field_m).contains(&self.start[1]),
+            "the start must lie in the field",
+        );
+        v.check(
+            "victims",
+            self.victims.iter().flatten().all(|x| x.is_finite() && (0.0..=self.field_m).contains(x)),
+            "every victim must lie in the field",
+        );
+        v.range("rate_hz", self.rate_hz, 5.0, 200.0);
+        v.range("lidar_rate_hz", self.lidar_rate_hz, 0.5, 50.0);
+        v.range("lidar_window_m", self.lidar_window_m, 2.0, 100.0);
+    }
+}

@@ -1,0 +1,25 @@
+//! The live simulated world of `glide run --simulate`: the supervised UGV tree drives a
+//! simulated GEM e6 in real time.
+//!
+//! The `world` child steps, on the wall clock, what the hardware would otherwise be: the
+//! kinematic bicycle model (`glide_sim::vehicle`) under whatever the shared simulated
+//! PACMOD applies, the LiDAR window (`glide_sim::sensors::lidar_window`) into mapping, and
+//! the body-centre pose into every actor that follows the vehicle and the heartbeat. The
+//! victims of the world (or of `[live] victims`) go to ordering as detections would. It
+//! plays the operator's part once: it asks drive-by-wire to engage when PACMOD stands by
+//! (`engage = true`, the default), as a safety driver would at the start of a mission.
+//!
+//! For the UAVs, the `px4-sim` child is the autopilot crate's simulated PX4 on a UDP
+//! socket, flying the simulator's multirotor model toward the offboard setpoint.
+//!
+//! Only hardware is simulated: the actors are the ones `glide run` runs on the vehicle.
+
+#![warn(missing_docs, unreachable_pub)]
+
+mod config;
+pub mod px4;
+pub mod world;
+
+pub use config::LiveConfig;
+pub use px4::px4_child;
+pub use world::{child, VehicleOut, WorldSetup};

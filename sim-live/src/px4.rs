@@ -1,0 +1,127 @@
+//! The `px4-sim` child of a UAV under `--simulate`: the autopilot crate's simulated PX4
+//! (`glide_autopilot::sim::SimPx4`, MAVLink at the byte level) on a UDP socket, flying the
+//! simulator's multirotor model (`glide_sim::scout::ScoutModel`) toward the offboard
+//! setpoint, in real time. The bridge talks to it exactly as to PX4 SITL: the configured
+//! `udpin:HOST:PORT` is where this twin sends from an ephemeral port.
+
+use std::net::{Ipv4Addr, SocketAddr};
+use std::time::{Duration, Instant};
+
+use glide_autopilot::clock::monotonic_us;
+use glide_autopilot::sim::{SimPose, SimPx4, SimPx4Config};
+use glide_runtime::supervisor::{ChildSpec, RestartType, StartError};
+use glide_sim::scout::{ScoutLimits, ScoutModel};
+use nalgebra::{UnitQuaternion, Vector3};
+use ractor::{Actor, ActorProcessingErr, ActorRef};
+use tokio::net::UdpSocket;
+use tokio::task::JoinHandle;
+
+/// The child's name (`uav-scout/px4-sim`).
+pub const CHILD_NAME: &str = "px4-sim";
+
+/// Telemetry and model steps per second.
+const RATE_HZ: f64 = 50.0;
+
+/// The bridge's address from an `udpin:HOST:PORT` connection (0.0.0.0 reads as loopback).
+fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
+    let rest = connection
+        .strip_prefix("udpin:")
+        .ok_or_else(|| format!("--simulate needs an udpin: autopilot connection, not `{connection}`"))?;
+    let (host, port) = rest.rsplit_once(':').ok_or_else(|| format!("no port in `{connection}`"))?;
+    let port: u16 = port.parse().map_err(|_| format!("bad port in `{connection}`"))?;
+    let ip = match host {
+        "0.0.0.0" | "" => Ipv4Addr::LOCALHOST,
+        h => h.parse().map_err(|_| format!("bad host in `{connection}`"))?,
+    };
+    Ok(SocketAddr::from((ip, port)))
+}
+
+/// The simulated PX4 child for the autopilot's `connection` (`udpin:HOST:PORT`), on the
+/// fleet's `datum`, taking off from `start` (`[live] start`: x, y, heading in degrees).
+pub fn px4_child(connection: String, datum: glide_runtime::config::Datum, start: [f64; 3]) -> ChildSpec {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
+        let bridge = bridge_addr(&connection).map_err(StartError::Factory)?;
+        Ok((Px4SimActor, (bridge, datum, start)))
+    })
+}
+
+struct Px4SimActor;
+
+impl Actor for Px4SimActor {
+    type Msg = String;
+    type State = JoinHandle<()>;
+    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3]);
+
+    async fn pre_start(
+        &self,
+        myself: ActorRef<String>,
+        (bridge, datum, start): Self::Arguments,
+    ) -> Result<JoinHandle<()>, ActorProcessingErr> {
+        let socket = UdpSocket::bind((Ipv4Addr::LOCALHOST, 0)).await?;
+        socket.connect(bridge).await?;
+        let origin = Vector3::new(start[0], start[1], 0.0);
+        let px4 = SimPx4::new(SimPx4Config { datum, local_origin_enu_m: origin, ..SimPx4Config::default() }, None);
+        let model = ScoutModel::new(ScoutLimits::default(), [start[0], start[1], 0.0]);
+        Ok(tokio::spawn(async move {
+            if let Err(e) = serve(socket, px4, model).await {
+                let _ = myself.cast(e);
+            }
+        }))
+    }
+
+    async fn post_stop(&self, _myself: ActorRef<String>, task: &mut JoinHandle<()>) -> Result<(), ActorProcessingErr> {
+        task.abort();
+        Ok(())
+    }
+
+    async fn handle(
+        &self,
+        _myself: ActorRef<String>,
+        why: String,
+        _st: &mut JoinHandle<()>,
+    ) -> Result<(), ActorProcessingErr> {
+        Err(format!("simulated PX4: {why}").into())
+    }
+}
+
+async fn serve(socket: UdpSocket, mut px4: SimPx4, mut model: ScoutModel) -> Result<(), String> {
+    let mut every = tokio::time::interval(Duration::from_secs_f64(1.0 / RATE_HZ));
+    every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut buf = vec![0u8; 2048];
+    let mut last = Instant::now();
+    loop {
+        tokio::select! {
+            r = socket.recv(&mut buf) => {
+                // Nobody listening yet (the bridge starts after us): ICMP refusals are normal.
+                let Ok(n) = r else { continue };
+                for reply in px4.receive(&buf[..n], monotonic_us()) {
+                    let _ = socket.send(&reply).await;
+                }
+            }
+            _ = every.tick() => {
+                let now = Instant::now();
+                let dt = now.duration_since(last).as_secs_f64().min(0.1);
+                last = now;
+                let hold = model.position;
+                let setpoint = match px4.setpoint_enu_m() {
+                    Some(sp) if px4.armed() && px4.offboard() => [sp.x, sp.y, sp.z],
+                    _ => hold,
+                };
+                model.step(dt, setpoint);
+                px4.set_pose(SimPose {
+                    position_enu_m: Vector3::from(model.position),
+                    velocity_enu_mps: Vector3::from(model.velocity),
+                    attitude: UnitQuaternion::identity(),
+                    height_above_ground_m: model.position[2],
+                });
+                for frame in px4.telemetry(monotonic_us()) {
+                    if let Err(e) = socket.send(&frame).await {
+                        if e.kind() != std::io::ErrorKind::ConnectionRefused {
+                            return Err(e.to_string());
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

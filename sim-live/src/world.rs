@@ -1,0 +1,275 @@
+//! The `world` child: steps the simulated vehicle and its sensors on the wall clock.
+
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use glide_drive_by_wire::actor::DbwMsg;
+use glide_drive_by_wire::core::{Mode, OperatorRequest};
+use glide_heartbeat::{StateBoard, StateSnapshot};
+use glide_mapping::LidarWindow;
+use glide_messages::grid::GridGeometry;
+use glide_messages::wire::VehicleMode;
+use glide_messages::Point2;
+use glide_roles::ugv::UgvOutput;
+use glide_runtime::config::UgvParams;
+use glide_runtime::supervisor::{ChildSpec, RestartType, StartError};
+use glide_sim::sensors::lidar_window;
+use glide_sim::vehicle::{Actuation, BicycleModel};
+use glide_sim::{TruthGrid, World};
+use ractor::{Actor, ActorProcessingErr, ActorRef};
+use tokio::task::JoinHandle;
+
+use glide_drive_by_wire::actor::{DbwPeerMsg, SharedPacmod};
+use glide_runtime::supervisor::Peer;
+
+use crate::LiveConfig;
+
+/// The child's name in the tree (`ugv/world`).
+pub const CHILD_NAME: &str = "world";
+
+/// A step longer than this (a stalled runtime) is cut: the model must not jump.
+const MAX_STEP: Duration = Duration::from_millis(100);
+/// How often the world logs where the vehicle is.
+const REPORT_PERIOD: Duration = Duration::from_secs(5);
+/// How often the engage check asks drive-by-wire for its status.
+const ENGAGE_PERIOD: Duration = Duration::from_secs(1);
+
+/// What outlives the world's incarnations: the world itself and where the vehicle is.
+struct LiveShared {
+    cfg: LiveConfig,
+    world: World,
+    truth: TruthGrid,
+    vehicle: Mutex<BicycleModel>,
+    pacmod: SharedPacmod,
+    vehicle_out: VehicleOut,
+    board: StateBoard,
+    /// Victims the vehicle's centre has not yet come within the arrival radius of (the
+    /// world's own judge, as in the lock-step mission; it only observes).
+    remaining: Mutex<Vec<Point2>>,
+    arrival_radius_m: f64,
+}
+
+/// Where the simulated vehicle's senses go (the role's wiring) and the drive-by-wire actor
+/// the world engages as a safety driver would.
+#[derive(Clone)]
+pub struct VehicleOut {
+    /// Pose, LiDAR windows and the world's victims, as the vehicle's sources report them.
+    pub senses: Arc<dyn Fn(UgvOutput) + Send + Sync>,
+    /// The drive-by-wire actor.
+    pub dbw: Peer<DbwPeerMsg>,
+}
+
+/// What the world is made of: the `[live]` section and the vehicle's own parameters.
+#[derive(Debug, Clone)]
+pub struct WorldSetup {
+    /// The `[live]` section.
+    pub live: LiveConfig,
+    /// The vehicle's limits and geometry.
+    pub ugv: UgvParams,
+    /// The map's cell size, metres (the LiDAR's raster).
+    pub resolution_m: f64,
+    /// Tracking's arrival radius, metres (the world's own judge of arrival).
+    pub arrival_radius_m: f64,
+}
+
+/// The world child for `setup`, on the vehicle's simulated PACMOD. The world is loaded at
+/// the first start (a bad file fails the child like a missing device); the vehicle keeps
+/// its place across restarts of this child, as a real one would.
+pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: StateBoard) -> ChildSpec {
+    let WorldSetup { live, ugv, resolution_m, arrival_radius_m } = setup;
+    let peers = out;
+    let shared: Arc<Mutex<Option<Arc<LiveShared>>>> = Arc::new(Mutex::new(None));
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
+        let mut slot = shared.lock().unwrap_or_else(|p| p.into_inner());
+        let s = match &*slot {
+            Some(s) => s.clone(),
+            None => {
+                let s = Arc::new(load(&live, &ugv, (resolution_m, arrival_radius_m), &pacmod, &peers, &board)?);
+                *slot = Some(s.clone());
+                s
+            }
+        };
+        Ok((WorldActor, s))
+    })
+}
+
+fn load(
+    cfg: &LiveConfig,
+    ugv: &UgvParams,
+    (resolution_m, arrival_radius_m): (f64, f64),
+    pacmod: &SharedPacmod,
+    peers: &VehicleOut,
+    board: &StateBoard,
+) -> Result<LiveShared, StartError> {
+    let world = cfg.load_world().map_err(|e| StartError::Factory(format!("live world: {e}")))?;
+    let truth = TruthGrid::new(&world, resolution_m);
+    // As in the lock-step mission: the world's start is the model's (rear-axle) pose.
+    let vehicle = BicycleModel::new(ugv.clone(), world.start);
+    tracing::info!(world = %world.name, victims = world.victims.len(), "live world loaded");
+    Ok(LiveShared {
+        cfg: cfg.clone(),
+        remaining: Mutex::new(world.victims.clone()),
+        arrival_radius_m,
+        world,
+        truth,
+        vehicle: Mutex::new(vehicle),
+        pacmod: pacmod.clone(),
+        vehicle_out: peers.clone(),
+        board: board.clone(),
+    })
+}
+
+/// The world actor.
+struct WorldActor;
+
+/// Its messages.
+#[derive(Debug)]
+enum WorldMsg {
+    /// One world step (the actor's own timer).
+    Tick,
+}
+
+/// One incarnation's state.
+struct WorldState {
+    shared: Arc<LiveShared>,
+    last: Instant,
+    next_lidar: Instant,
+    next_engage: Instant,
+    next_report: Instant,
+    lidar: LidarWindow,
+    colliding: bool,
+    timer: JoinHandle<()>,
+}
+
+impl Actor for WorldActor {
+    type Msg = WorldMsg;
+    type State = WorldState;
+    type Arguments = Arc<LiveShared>;
+
+    async fn pre_start(
+        &self,
+        myself: ActorRef<WorldMsg>,
+        shared: Arc<LiveShared>,
+    ) -> Result<WorldState, ActorProcessingErr> {
+        let period = Duration::from_secs_f64(1.0 / shared.cfg.rate_hz);
+        let timer = tokio::spawn(async move {
+            let mut every = tokio::time::interval(period);
+            every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            loop {
+                every.tick().await;
+                if myself.cast(WorldMsg::Tick).is_err() {
+                    return;
+                }
+            }
+        });
+        // The victims, as the search UAV's detections would report them.
+        (shared.vehicle_out.senses)(UgvOutput::KnownVictims(shared.world.victims.clone()));
+        let now = Instant::now();
+        let empty = GridGeometry {
+            origin: Point2::new(0.0, 0.0),
+            resolution_m: shared.truth.resolution_m,
+            width: 0,
+            height: 0,
+        };
+        Ok(WorldState {
+            shared,
+            last: now,
+            next_lidar: now,
+            next_engage: now,
+            next_report: now + REPORT_PERIOD,
+            lidar: LidarWindow::new(empty),
+            colliding: false,
+            timer,
+        })
+    }
+
+    async fn post_stop(&self, _myself: ActorRef<WorldMsg>, st: &mut WorldState) -> Result<(), ActorProcessingErr> {
+        st.timer.abort();
+        Ok(())
+    }
+
+    async fn handle(
+        &self,
+        _myself: ActorRef<WorldMsg>,
+        msg: WorldMsg,
+        st: &mut WorldState,
+    ) -> Result<(), ActorProcessingErr> {
+        match msg {
+            WorldMsg::Tick => {
+                let now = Instant::now();
+                let dt = now.duration_since(st.last).min(MAX_STEP).as_secs_f64();
+                st.last = now;
+                step(st, dt, now);
+                if st.shared.cfg.engage && now >= st.next_engage {
+                    st.next_engage = now + ENGAGE_PERIOD;
+                    engage_if_standing_by(&st.shared).await;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Move the vehicle `dt` under what PACMOD applies, and publish pose and LiDAR.
+fn step(st: &mut WorldState, dt: f64, now: Instant) {
+    let s = &st.shared;
+    let (pose, speed, footprint, enabled, driven_m) = {
+        let mut pacmod = s.pacmod.lock();
+        let a = pacmod.actuators();
+        let act = Actuation::of_pacmod(&a);
+        let mut v = s.vehicle.lock().unwrap_or_else(|p| p.into_inner());
+        v.step(dt, &act);
+        // PACMOD's vehicle speed report comes from the wheels.
+        pacmod.script.speed_mps = Some(v.speed_mps);
+        (v.centre_pose(), v.speed_mps, v.footprint(), a.enabled, v.odometer_m)
+    };
+    (s.vehicle_out.senses)(UgvOutput::Pose { pose, speed_mps: speed });
+    let (sin, cos) = pose.heading_rad.sin_cos();
+    s.board.set(StateSnapshot {
+        pose,
+        altitude_m: 0.0,
+        velocity_mps: [(speed * cos) as f32, (speed * sin) as f32, 0.0],
+        mode: if enabled { VehicleMode::Autonomous } else { VehicleMode::Standby },
+    });
+    if now >= st.next_lidar {
+        st.next_lidar = now + Duration::from_secs_f64(1.0 / s.cfg.lidar_rate_hz);
+        lidar_window(&s.truth, pose.position(), s.cfg.lidar_window_m, &mut st.lidar);
+        (s.vehicle_out.senses)(UgvOutput::Lidar(st.lidar.clone()));
+    }
+    if now >= st.next_report {
+        st.next_report = now + REPORT_PERIOD;
+        tracing::info!(
+            x = pose.x,
+            y = pose.y,
+            heading_rad = pose.heading_rad,
+            speed_mps = speed,
+            enabled,
+            "live world"
+        );
+    }
+    let mut remaining = s.remaining.lock().unwrap_or_else(|p| p.into_inner());
+    let before = remaining.len();
+    remaining.retain(|v| v.distance(pose.position()) > s.arrival_radius_m);
+    if remaining.len() != before {
+        tracing::info!(driven_m, left = remaining.len(), "live world: the vehicle's centre reached a victim");
+    }
+    drop(remaining);
+    let colliding = s.world.collides(&footprint);
+    if colliding && !st.colliding {
+        tracing::warn!(x = pose.x, y = pose.y, "live world: the vehicle touches an obstacle");
+    }
+    st.colliding = colliding;
+}
+
+/// The safety driver's engage: once PACMOD's firmware is known and it stands by.
+async fn engage_if_standing_by(s: &LiveShared) {
+    let Some(dbw) = s.vehicle_out.dbw.handle() else { return };
+    match dbw.call(DbwPeerMsg::Status, Duration::from_millis(200)).await {
+        Ok(status) if status.mode == Mode::Standby => {
+            tracing::info!("live world: engaging drive-by-wire");
+            s.vehicle_out.dbw.send(DbwPeerMsg::Input(DbwMsg::Request(OperatorRequest::Engage)));
+        }
+        Ok(_) => {}
+        Err(e) => tracing::debug!(error = %e, "live world: no drive-by-wire status"),
+    }
+}
