@@ -122,11 +122,19 @@ impl VehicleConfig {
         config::parse_toml_then(path, src, Self::with_fleet(path))
     }
 
+    /// The fleet's operating area, if its file gives one (validated at load).
+    pub(crate) fn area(&self) -> Option<glide_messages::Area> {
+        self.fleet.area().ok().flatten()
+    }
+
     /// Load the fleet file the vehicle file at `path` names (before the whole is validated:
-    /// the vehicle must be one of the fleet's).
+    /// the vehicle must be one of the fleet's); a UAV without its own geofence takes the
+    /// fleet's operating area as its fence.
     fn with_fleet(path: &Path) -> impl FnOnce(&mut Self) -> Result<(), ConfigError> + '_ {
         move |cfg| {
             cfg.fleet = FleetConfig::load_named(path, cfg.fleet_file.as_deref())?;
+            let area = cfg.area();
+            cfg.autopilot.offboard = cfg.autopilot.offboard.clone().fence_or_area(area.as_ref());
             Ok(())
         }
     }

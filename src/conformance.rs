@@ -231,7 +231,7 @@ async fn live_and_lock_step_give_every_core_the_same_inputs() {
         tracking: cfg.tracking.clone(),
         recovery: cfg.recovery.clone(),
     };
-    let flow = UgvFlow::new(&cores, VehicleId(1), 1, Some(VehicleId(3)));
+    let flow = UgvFlow::new(&cores, VehicleId(1), 1, Some(VehicleId(3)), cfg.area());
     let (tracking_us, tasking_us) = (flow.tracking_period_us(), flow.scout_tasking_period_us().unwrap());
     let mut ex = LockStep::new(Recording { flow, log: Vec::new() });
     let script = script();

@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use glide_drive_by_wire::actor::{self as dbw, DbwMsg, DbwPeerMsg, FirmwareMemory, SharedPacmod, UgvBrakeHold};
 use glide_mapping::actor::MappingMsg;
 use glide_mapping::grid_service::GridOut;
-use glide_messages::VehicleId;
+use glide_messages::{Area, Point2, VehicleId};
 use glide_ordering::actor::OrderingMsg;
 use glide_planner::actor::PlannerMsg;
 use glide_recovery::actor::RecoveryMsg;
@@ -67,7 +67,7 @@ pub(crate) enum Tapped<'a> {
 pub(crate) type DeliveryTap = Arc<dyn Fn(Tapped<'_>) + Send + Sync>;
 
 impl UgvPeers {
-    fn new(cfg: &VehicleConfig, progress: MissionProgress, link: SharedLink) -> Self {
+    fn new(cfg: &VehicleConfig, area: Option<Area>, progress: MissionProgress, link: SharedLink) -> Self {
         Self {
             dbw: Peer::named(dbw::CHILD_NAME),
             mapping: Peer::named(glide_mapping::actor::CHILD_NAME),
@@ -76,7 +76,7 @@ impl UgvPeers {
             scout: Peer::named(glide_scout_tasking::actor::CHILD_NAME),
             tracking: Peer::named(glide_tracking::actor::CHILD_NAME),
             recovery: Peer::named(glide_recovery::actor::CHILD_NAME),
-            wiring: Arc::new(Mutex::new(UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery))),
+            wiring: Arc::new(Mutex::new(UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area))),
             grid_out: Arc::new(GridOut::open(&cfg.vehicle.name, &cfg.shm)),
             progress,
             link,
@@ -124,6 +124,7 @@ impl UgvPeers {
             Delivery::DriveByWire(c) => self.dbw.send(DbwPeerMsg::Input(DbwMsg::Command(c))),
             Delivery::GridService(u) => self.grid_out.publish(&u),
             Delivery::VictimReached(a) => self.progress.reached(&a),
+            Delivery::VictimUnreachable(v) => self.progress.unreachable(v),
             Delivery::Link(msg) => {
                 if let Err(e) = self.link.send(msg) {
                     tracing::warn!("message for the fleet not sent: {e}");
@@ -133,10 +134,12 @@ impl UgvPeers {
     }
 }
 
-/// The mission's progress as `glide status` shows it (alarm `mission/victim-reached`).
+/// The mission's progress as `glide status` shows it (alarms `mission/victim-reached` and
+/// `mission/victim-unreachable`).
 #[derive(Clone, Default)]
 pub(crate) struct MissionProgress {
     reached: Arc<AtomicU64>,
+    unreachable: Arc<AtomicU64>,
     alarms: Arc<Mutex<Option<AlarmBoard>>>,
 }
 
@@ -148,13 +151,27 @@ impl MissionProgress {
 
     fn reached(&self, a: &Arrival) {
         let n = self.reached.fetch_add(1, AtomicOrdering::Relaxed) + 1;
-        tracing::info!(x = a.goal.x, y = a.goal.y, reached = n, "victim reached");
+        let (x, y) = (a.victim.x, a.victim.y);
+        tracing::info!(x, y, standoff_m = a.standoff_m, reached = n, "victim reached");
+        self.raise(
+            "mission/victim-reached",
+            Severity::Info,
+            format!("{n} victim(s) reached, last at ({x:.1}, {y:.1}) from {:.1} m", a.standoff_m),
+        );
+    }
+
+    fn unreachable(&self, v: Point2) {
+        let n = self.unreachable.fetch_add(1, AtomicOrdering::Relaxed) + 1;
+        self.raise(
+            "mission/victim-unreachable",
+            Severity::Warning,
+            format!("{n} victim(s) unreachable inside the operating area, last at ({:.1}, {:.1})", v.x, v.y),
+        );
+    }
+
+    fn raise(&self, key: &str, severity: Severity, text: String) {
         if let Some(board) = &*self.alarms.lock().unwrap_or_else(|p| p.into_inner()) {
-            board.raise(
-                "mission/victim-reached",
-                Severity::Info,
-                format!("{n} victim(s) reached, last at ({:.1}, {:.1})", a.goal.x, a.goal.y),
-            );
+            board.raise(key, severity, text);
         }
     }
 }
@@ -196,7 +213,10 @@ pub(crate) fn children_with(
     world: bool,
 ) -> Result<UgvParts, crate::isolation::IsolationError> {
     let progress = MissionProgress::default();
-    let peers = UgvPeers::new(cfg, progress.clone(), link.clone());
+    // The fleet's operating area; under `--simulate` without one, the simulated world's.
+    let simulated_world = hardware == Hardware::Simulated && world;
+    let area = cfg.area().or_else(|| simulated_world.then(|| cfg.live.load_world().ok().map(|w| w.area)).flatten());
+    let peers = UgvPeers::new(cfg, area.clone(), progress.clone(), link.clone());
     let memory = FirmwareMemory::default();
     let sim = (hardware == Hardware::Simulated).then(SharedPacmod::new);
     let me = link.vehicle();
@@ -216,7 +236,7 @@ pub(crate) fn children_with(
     }
     let p = peers.clone();
     let grid = Arc::new(move |u| p.emit(UgvOutput::Grid(u)));
-    children.push(glide_mapping::actor::child(cfg.mapping.clone(), cfg.ugv.clone(), grid));
+    children.push(glide_mapping::actor::child(cfg.mapping.clone(), cfg.ugv.clone(), area, grid));
     let p = peers.clone();
     let plans = Arc::new(move |plan| p.emit(UgvOutput::Plan(plan)));
     let isolated = crate::isolation::process_args(cfg, glide_planner::isolated::CHILD_NAME)?;

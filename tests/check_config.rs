@@ -66,6 +66,20 @@ fn shipped_configs_are_valid() {
 }
 
 #[test]
+fn the_fleets_operating_area_is_checked_in_either_form() {
+    let enu = "# area_enu_m = [[-100.0, -100.0], [100.0, -100.0], [100.0, 100.0], [-100.0, 100.0]]";
+    let wgs =
+        "# area_wgs84_deg = [[32.8792, -117.2351], [32.8792, -117.2329], [32.8810, -117.2329], [32.8810, -117.2351]]";
+    for line in [enu, wgs] {
+        let (_dir, path, _) = variant_in("fleet.toml", line, line.trim_start_matches("# "));
+        let (code, err) = check(&path);
+        assert_eq!(code, 0, "{line}: {err}");
+    }
+    let bowtie = "area_enu_m = [[0.0, 0.0], [10.0, 10.0], [10.0, 0.0], [0.0, 10.0]]";
+    assert_rejected_in("fleet.toml", enu, bowtie, "area_enu_m");
+}
+
+#[test]
 fn unknown_key_names_key_and_line() {
     assert_rejected("max_speed_mps = 2.0", "max_sped_mps = 2.0", "ugv.max_sped_mps");
 }

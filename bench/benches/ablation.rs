@@ -37,7 +37,7 @@ fn main() {
                     "success_pct": round3(c.success_pct),
                     "duration_s": round3(c.duration_s),
                     "distance_m": round3(c.distance_m),
-                    "failures_timeout_collision_nopath_immobilised": c.failures,
+                    "failures_timeout_collision_nopath_immobilised_boundary": c.failures,
                 })
             })
             .collect::<Vec<_>>()

@@ -40,7 +40,7 @@ fn window() -> GridUpdate {
     let mut mapper = Mapper::new(MappingConfig::default(), &UgvParams::default());
     let change = mapper.refresh(Point2::default()).expect("window");
     let v = mapper.view();
-    GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change }
+    GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change, encloses_area: false }
 }
 
 fn inputs() -> Vec<(&'static str, PlannerInput)> {

@@ -186,7 +186,9 @@ fn pf_search(
             Some(h.paper(x, y, heading))
         }
     };
-    let region = GoalRegion { point: GOAL, tolerance_m: cfg.goal_tolerance_m };
+    // The planner's goal region: the same spine check at the final pose.
+    let spine_m = (ugv.length_m - ugv.width_m).max(0.0) / 2.0;
+    let region = GoalRegion { point: GOAL, tolerance_m: cfg.goal_tolerance_m, spine_m };
     let bin0 = lattice.bin_of(START.heading_rad);
     let Some(h0) = estimate(START.x, START.y, bin0) else { return PfResult { cost_us: None, expansions: 0 } };
     let pose0 = LatticePose { x: START.x, y: START.y, bin: bin0 };
@@ -346,6 +348,7 @@ fn main() {
                 let plan = glide_messages::local::Plan {
                     seq: 0,
                     stamp_us: 0,
+                    target: GOAL,
                     goal: GOAL,
                     status: glide_messages::local::PlanStatus::ReachesGoal,
                     poses: poses.clone(),

@@ -6,6 +6,7 @@
 //!   plans, map-change notices).
 //! * [`shm`]: `#[repr(C)]` headers that travel as iceoryx2 user headers in front of
 //!   image and grid payloads.
+//! * [`area`]: the fleet's operating area.
 //! * [`geometry`] and [`grid`]: the ENU primitives and the occupancy-grid view shared by
 //!   mapping, planning and ordering.
 //!
@@ -15,6 +16,7 @@
 #![warn(missing_docs, unreachable_pub)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod area;
 pub mod frame;
 pub mod geometry;
 pub mod grid;
@@ -22,6 +24,7 @@ pub mod local;
 pub mod shm;
 pub mod wire;
 
+pub use area::Area;
 pub use frame::{decode_frame, encode_frame, FrameError, FRAME_MAGIC, FRAME_VERSION, MAX_FRAME_LEN};
 pub use geometry::{CellBox, Point2, Pose2};
 pub use wire::{MessageKind, Meta, VehicleId, WireMessage};

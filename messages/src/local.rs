@@ -42,6 +42,10 @@ pub enum PlanStatus {
     ReachesProxyGoal,
     /// No collision-free path exists on the current map: a reported state, not a failure.
     NoPath,
+    /// The target has not been joined to the vehicle at all (at any heading) for a while,
+    /// on windows that enclose the whole operating area: more of the map cannot open a way
+    /// (unknown cells are already planned as free), so the target is given up.
+    Unreachable,
     /// Nothing to plan for.
     Idle,
 }
@@ -53,7 +57,10 @@ pub struct Plan {
     pub seq: u64,
     /// When it was planned, microseconds of the vehicle's monotonic clock.
     pub stamp_us: u64,
-    /// The goal planned to (the victim, or its proxy on the window boundary).
+    /// The victim the plan is for (the vehicle's own position when idle).
+    pub target: Point2,
+    /// The goal planned to: the victim, the closest drivable point to it, or its proxy on
+    /// the window boundary.
     pub goal: Point2,
     /// Outcome.
     pub status: PlanStatus,
@@ -89,4 +96,7 @@ pub struct GridUpdate {
     pub cells: Arc<[u8]>,
     /// What changed since the previous update.
     pub change: MapChange,
+    /// The window covers the whole operating area: no cell outside it is drivable, so a
+    /// plan that fails on it fails on any larger map.
+    pub encloses_area: bool,
 }

@@ -56,6 +56,7 @@ impl LiveConfig {
                 start: StartEntry { x: self.start[0], y: self.start[1], heading_deg: self.start[2] },
                 victims: self.victims.iter().map(|v| VictimEntry { x: v[0], y: v[1] }).collect(),
                 obstacles: Vec::new(),
+                area: None,
             })),
         }
     }

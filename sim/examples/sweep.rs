@@ -2,7 +2,7 @@
 //! than the ablation's 40 per cell: `cargo run --release -p glide-sim --example sweep --
 //! ideal|field FROM TO [gt|local|glide]` runs world seeds FROM..=TO on two threads and prints,
 //! per cell, the success rate, mean duration and distance of the successes, failures by
-//! reason (timeout/collision/no path/immobilised) and the failing seeds.
+//! reason (timeout/collision/no path/immobilised/boundary) and the failing seeds.
 use glide_sim::{generate, run_mission, Difficulty, Failure, RunOptions, Setting, SimConfig, TruthGrid};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -34,7 +34,7 @@ fn main() {
     });
     let mut v = out.into_inner().unwrap_or_else(|p| p.into_inner());
     v.sort_by_key(|x| (x.0, x.1.to_bits(), x.2));
-    let mut tot = [0usize; 4];
+    let mut tot = [0usize; 5];
     for d in Difficulty::ALL {
         for l in [1.0, 2.5] {
             let c: Vec<_> = v.iter().filter(|x| x.0 == d && x.1 == l).collect();
@@ -42,10 +42,10 @@ fn main() {
             let f = |k: Failure| c.iter().filter(|x| x.3.failure == Some(k)).count();
             let (t, co, np, im) =
                 (f(Failure::Timeout), f(Failure::Collision), f(Failure::NoPath), f(Failure::Immobilised));
-            tot[0] += t;
-            tot[1] += co;
-            tot[2] += np;
-            tot[3] += im;
+            let b = f(Failure::LeftArea) + f(Failure::StoppedShort) + f(Failure::FalseUnreachable);
+            for (k, n) in [t, co, np, im, b].into_iter().enumerate() {
+                tot[k] += n;
+            }
             let dist: f64 = c.iter().filter(|x| x.3.success).map(|x| x.3.distance_m).sum::<f64>() / ok.max(1) as f64;
             let dur: f64 = c.iter().filter(|x| x.3.success).map(|x| x.3.duration_s).sum::<f64>() / ok.max(1) as f64;
             let bad: Vec<String> = c
@@ -59,13 +59,14 @@ fn main() {
                             Some(Failure::Collision) => "c",
                             Some(Failure::Timeout) => "t",
                             Some(Failure::NoPath) => "n",
-                            _ => "i",
+                            Some(Failure::Immobilised) => "i",
+                            _ => "b",
                         }
                     )
                 })
                 .collect();
             println!(
-                "{} {l}: {:.1}% ({}/{}) dur {:.1} dist {:.1} t/c/n/i {t}/{co}/{np}/{im} [{}]",
+                "{} {l}: {:.1}% ({}/{}) dur {:.1} dist {:.1} t/c/n/i/b {t}/{co}/{np}/{im}/{b} [{}]",
                 d.name(),
                 100.0 * ok as f64 / c.len() as f64,
                 ok,
@@ -77,12 +78,13 @@ fn main() {
         }
     }
     println!(
-        "all cells: {} failures (timeout/collision/no path/immobilised {}/{}/{}/{}) in {} trials",
+        "all cells: {} failures (timeout/collision/no path/immobilised/boundary {}/{}/{}/{}/{}) in {} trials",
         tot.iter().sum::<usize>(),
         tot[0],
         tot[1],
         tot[2],
         tot[3],
+        tot[4],
         v.len()
     );
 }

@@ -63,8 +63,9 @@ pub struct Cell {
     pub duration_s: f64,
     /// Mean driven distance of the successful trials, metres.
     pub distance_m: f64,
-    /// Failures by reason: timeout, collision, no path, immobilised.
-    pub failures: [usize; 4],
+    /// Failures by reason: timeout, collision, no path, immobilised, a mission boundary
+    /// broken (left the area, stopped short, a reachable victim given up).
+    pub failures: [usize; 5],
 }
 
 /// The whole ablation.
@@ -175,13 +176,14 @@ fn aggregate(runs: &[Trial], difficulty: Difficulty, lambda: f64, setting: Setti
             ok.iter().map(|r| f(r)).sum::<f64>() / ok.len() as f64
         }
     };
-    let mut failures = [0; 4];
+    let mut failures = [0; 5];
     for r in &these {
         match r.failure {
             Some(Failure::Timeout) => failures[0] += 1,
             Some(Failure::Collision) => failures[1] += 1,
             Some(Failure::NoPath) => failures[2] += 1,
             Some(Failure::Immobilised) => failures[3] += 1,
+            Some(Failure::LeftArea | Failure::StoppedShort | Failure::FalseUnreachable) => failures[4] += 1,
             None => {}
         }
     }
@@ -210,14 +212,14 @@ impl Ablation {
         );
         let _ = writeln!(
             s,
-            "{:<6} {:>4}  {:<7} {:>17} {:>17} {:>14}  failures (timeout/collision/no-path/immobilised)",
+            "{:<6} {:>4}  {:<7} {:>17} {:>17} {:>14}  failures (timeout/collision/no-path/immobilised/boundary)",
             "world", "λ", "setting", "duration s", "distance m", "success %"
         );
         for c in &self.cells {
             let paper = paper_reference(c.difficulty, c.setting);
             let _ = writeln!(
                 s,
-                "{:<6} {:>4.1}  {:<7} {:>7.1} [{:>7}]  {:>7.1} [{:>7}]  {:>6.1} [{:>5}]  {}/{}/{}/{}",
+                "{:<6} {:>4.1}  {:<7} {:>7.1} [{:>7}]  {:>7.1} [{:>7}]  {:>6.1} [{:>5}]  {}/{}/{}/{}/{}",
                 c.difficulty.name(),
                 c.lambda,
                 c.setting.title(),
@@ -230,7 +232,8 @@ impl Ablation {
                 c.failures[0],
                 c.failures[1],
                 c.failures[2],
-                c.failures[3]
+                c.failures[3],
+                c.failures[4]
             );
         }
         s

@@ -227,6 +227,7 @@ fn try_world(difficulty: Difficulty, rng: &mut ChaCha8Rng, seed: u64) -> Option<
         victims: vec![victim],
         obstacle_boxes: obstacles.iter().map(|o| geometry::Aabb::of(o)).collect(),
         obstacles,
+        area: crate::world::bounds_area([AREA_M, AREA_M]),
     };
     let grid = TruthGrid::dilated(&world, 0.5, PATH_CHECK_DILATION_M);
     grid.connected(start, victim).then_some((world, features))

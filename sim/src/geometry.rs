@@ -3,6 +3,7 @@
 //! Polygons are `&[Point2]` rings (counter-clockwise in world files, the last vertex not
 //! repeated). Everything here is exact double-precision geometry, no rasterisation.
 
+pub use glide_messages::area::{segments_intersect, self_intersection};
 use glide_messages::geometry::Point2;
 
 /// Twice the signed area of a ring: positive when counter-clockwise.
@@ -44,38 +45,6 @@ pub fn contains(poly: &[Point2], p: Point2) -> bool {
 
 fn cross(o: Point2, a: Point2, b: Point2) -> f64 {
     (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
-}
-
-/// True when the closed segments `a0-a1` and `b0-b1` share a point.
-pub fn segments_intersect(a0: Point2, a1: Point2, b0: Point2, b1: Point2) -> bool {
-    let d1 = cross(b0, b1, a0);
-    let d2 = cross(b0, b1, a1);
-    let d3 = cross(a0, a1, b0);
-    let d4 = cross(a0, a1, b1);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
-        return true;
-    }
-    let on = |p: Point2, q: Point2, r: Point2, d: f64| {
-        d == 0.0 && r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-    };
-    on(b0, b1, a0, d1) || on(b0, b1, a1, d2) || on(a0, a1, b0, d3) || on(a0, a1, b1, d4)
-}
-
-/// The first pair of non-adjacent edges `(i, j)` that cross, if the ring is not simple.
-pub fn self_intersection(poly: &[Point2]) -> Option<(usize, usize)> {
-    let n = poly.len();
-    for i in 0..n {
-        for j in i + 1..n {
-            let adjacent = j == i + 1 || (i == 0 && j == n - 1);
-            if adjacent {
-                continue;
-            }
-            if segments_intersect(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]) {
-                return Some((i, j));
-            }
-        }
-    }
-    None
 }
 
 /// Distance from `p` to the segment `a-b`.

@@ -12,6 +12,7 @@
 #![warn(missing_docs, unreachable_pub)]
 
 pub mod ablation;
+pub mod boundaries;
 pub mod config;
 pub mod drive;
 pub mod fleet_link;

@@ -26,6 +26,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use glide_roles::ugv::SAME_VICTIM_M;
+
+use crate::boundaries::{drivable_within, truly_unreachable};
 use crate::drive::DriveChain;
 use crate::fleet_link::{FleetHub, FleetLink, Inbox};
 use crate::geometry::Aabb;
@@ -40,6 +43,12 @@ const NO_PATH_LIMIT_S: f64 = 15.0;
 const IMMOBILISED_PROGRESS_M: f64 = 1.0;
 /// See [`IMMOBILISED_PROGRESS_M`], seconds.
 const IMMOBILISED_WINDOW_S: f64 = 30.0;
+/// After the last victim is accounted for, the judge watches the vehicle until it is
+/// slower than [`STANDSTILL_MPS`], for at most this long, seconds (collisions and leaving
+/// the area still count).
+const SETTLE_S: f64 = 10.0;
+/// See [`SETTLE_S`], m/s.
+const STANDSTILL_MPS: f64 = 0.05;
 /// The trajectories are sampled this often for pictures, vehicle-model steps.
 const TRACK_EVERY: u64 = 8;
 
@@ -55,6 +64,13 @@ pub enum Failure {
     NoPath,
     /// The vehicle made no progress even after the recovery core's request and back-off.
     Immobilised,
+    /// The vehicle's footprint left the operating area.
+    LeftArea,
+    /// The vehicle reported a standoff arrival while a drivable pose within the arrival
+    /// radius existed on the true world.
+    StoppedShort,
+    /// The vehicle gave a victim up as unreachable while a way to it existed.
+    FalseUnreachable,
 }
 
 impl std::fmt::Display for Failure {
@@ -64,6 +80,9 @@ impl std::fmt::Display for Failure {
             Failure::Collision => "collision",
             Failure::NoPath => "no path",
             Failure::Immobilised => "immobilised",
+            Failure::LeftArea => "left-area",
+            Failure::StoppedShort => "stopped-short",
+            Failure::FalseUnreachable => "false-unreachable",
         })
     }
 }
@@ -79,20 +98,29 @@ pub struct MissionResult {
     pub lambda: f64,
     /// Seed.
     pub seed: u64,
-    /// Every victim reached without collision within the time limit.
+    /// Every victim reached (or truly unreachable and reported so) within the time limit,
+    /// without collision, inside the operating area.
     pub success: bool,
     /// Why not, when not.
     pub failure: Option<Failure>,
     /// Simulated time until the last victim was reached (or the trial ended), seconds.
     pub duration_s: f64,
-    /// Distance the ground vehicle drove, metres.
+    /// Distance the ground vehicle drove until the last victim was accounted for (or the
+    /// trial ended), metres.
     pub distance_m: f64,
+    /// The ground vehicle's speed when the trial ended, m/s (it ends once the vehicle has
+    /// come to rest after the last victim, or when it fails).
+    pub end_speed_mps: f64,
     /// Plans made after the first.
     pub replans: u32,
     /// Distance the scout flew, metres (0 without a scout).
     pub scout_distance_m: f64,
     /// Victims reached.
     pub victims_reached: usize,
+    /// Of those, reached at a standoff (the closest drivable pose, beyond the arrival radius).
+    pub standoff_arrivals: usize,
+    /// Victims the vehicle gave up as unreachable, truly so.
+    pub victims_unreachable: usize,
     /// Victims in the world.
     pub victims_total: usize,
     /// The time limit of this trial, seconds.
@@ -224,6 +252,8 @@ struct Mission<'w> {
     scout: Option<ScoutStack>,
     lidar: LidarWindow,
     remaining: Vec<Point2>,
+    /// How many of the flow's arrivals and unreachable reports the judge has checked.
+    judged: (usize, usize),
     hash: Fnv,
     trace: MissionTrace,
 }
@@ -246,7 +276,7 @@ impl<'w> Mission<'w> {
         let mut cores = file.cores.clone();
         cores.planner.lambda = cfg.lambda;
         let scout_id = file.scout_id().filter(|_| cfg.setting == Setting::Glide);
-        let mut flow = UgvFlow::new(&cores, me, 1, scout_id);
+        let mut flow = UgvFlow::new(&cores, me, 1, scout_id, Some(world.area.clone()));
         if cfg.setting == Setting::Gt {
             let [w, h] = world.bounds_m;
             let map = flow.mapping.mapper_mut().map_mut();
@@ -282,6 +312,7 @@ impl<'w> Mission<'w> {
             scout,
             lidar,
             remaining: world.victims.clone(),
+            judged: (0, 0),
             hash: Fnv::new(),
             trace: MissionTrace::default(),
         }
@@ -310,6 +341,53 @@ impl<'w> Mission<'w> {
         self.exec.inject(source::POSE, UgvOutput::Pose { pose, speed_mps: self.drive.vehicle.speed_mps });
     }
 
+    /// Check what the vehicle reported since the last call against the true world: a
+    /// standoff arrival counts when no drivable pose within the arrival radius existed (else
+    /// [`Failure::StoppedShort`]); a victim given up counts when no way to it existed (else
+    /// [`Failure::FalseUnreachable`]). Victims accounted for leave `remaining`.
+    fn judge_reports(
+        &mut self,
+        centre: Point2,
+        reached: &mut usize,
+        standoffs: &mut usize,
+        unreachable: &mut usize,
+    ) -> Result<(), Failure> {
+        let sinks = &self.exec.flow().sinks;
+        let arrivals: Vec<_> = sinks.arrivals[self.judged.0..].to_vec();
+        let given_up: Vec<_> = sinks.unreachable[self.judged.1..].to_vec();
+        self.judged = (sinks.arrivals.len(), sinks.unreachable.len());
+        let ugv = &self.cfg.ugv.cores.ugv;
+        let radius = self.cfg.ugv.cores.tracking.arrival_radius_m;
+        // The vehicle's margin plus a cell of its map: an obstacle may sit anywhere in the
+        // cell it marks.
+        let mapping = &self.cfg.ugv.cores.mapping;
+        let margin = mapping.localisation_margin_m + mapping.resolution_m;
+        // Victims count as reachable when a drivable way comes within the planner's goal
+        // search radius of them: the vehicle's declared reach.
+        let reach = self.cfg.ugv.cores.planner.goal_search_radius_m;
+        let clearance = self.cfg.ugv.cores.mapping.localisation_margin_m;
+        // Arrivals within the radius are the judge's own rule's to see.
+        for a in arrivals.into_iter().filter(|a| a.standoff_m > radius) {
+            let Some(i) = self.remaining.iter().position(|v| v.distance(a.victim) <= SAME_VICTIM_M) else { continue };
+            let victim = self.remaining[i];
+            if drivable_within(self.world, ugv, margin, victim, radius) {
+                return Err(Failure::StoppedShort);
+            }
+            self.remaining.remove(i);
+            *reached += 1;
+            *standoffs += 1;
+        }
+        for target in given_up {
+            let Some(i) = self.remaining.iter().position(|v| v.distance(target) <= SAME_VICTIM_M) else { continue };
+            if !truly_unreachable(self.world, ugv, clearance, centre, self.remaining[i], reach) {
+                return Err(Failure::FalseUnreachable);
+            }
+            self.remaining.remove(i);
+            *unreachable += 1;
+        }
+        Ok(())
+    }
+
     fn run(mut self) -> (MissionResult, MissionTrace) {
         let period = |hz: f64| ((1e6 / hz).round() as u64).max(1);
         let tracking_us = self.exec.flow().tracking_period_us();
@@ -323,7 +401,9 @@ impl<'w> Mission<'w> {
         let mut end_of_time = 0u64;
         let mut no_path_since: Option<u64> = None;
         let mut reached = 0usize;
+        let (mut standoffs, mut unreachable) = (0usize, 0usize);
         let mut finished_us = None;
+        let mut finished_odometer_m = None;
         let mut progress_mark: Option<(u64, Point2)> = None;
         let limit_us = (self.limit_s * 1e6) as u64;
         self.exec.inject(source::START, UgvOutput::KnownVictims(self.world.victims.clone()));
@@ -396,20 +476,36 @@ impl<'w> Mission<'w> {
                     self.trace.scout.push(s.ground());
                 }
             }
-            // The judge: collision, arrival, immobilisation, time. It only observes.
-            if self.world.collides(&v.footprint()) {
+            // The judge: collision, the area, arrival, the vehicle's own reports checked on
+            // the true world, immobilisation, time. It only observes.
+            let footprint = v.footprint();
+            if self.world.collides(&footprint) {
                 failure = Some(Failure::Collision);
                 break;
+            }
+            if !self.world.inside_area(&footprint) {
+                failure = Some(Failure::LeftArea);
+                break;
+            }
+            if let Some(done_us) = finished_us {
+                // Every victim is accounted for: watch the vehicle come to rest.
+                if v.speed_mps.abs() < STANDSTILL_MPS || now_us - done_us >= (SETTLE_S * 1e6) as u64 {
+                    break;
+                }
+                continue;
             }
             let centre = v.centre();
             let before = self.remaining.len();
             self.remaining.retain(|p| p.distance(centre) > arrival_radius_m);
-            if self.remaining.len() != before {
-                reached += before - self.remaining.len();
-                if self.remaining.is_empty() {
-                    finished_us = Some(now_us);
-                    break;
-                }
+            reached += before - self.remaining.len();
+            if let Err(f) = self.judge_reports(centre, &mut reached, &mut standoffs, &mut unreachable) {
+                failure = Some(f);
+                break;
+            }
+            if self.remaining.is_empty() {
+                finished_us = Some(now_us);
+                finished_odometer_m = Some(self.drive.vehicle.odometer_m);
+                continue;
             }
             if self.exec.flow().sinks.recovery_requests > 0 {
                 let mark = *progress_mark.get_or_insert((now_us, centre));
@@ -440,10 +536,13 @@ impl<'w> Mission<'w> {
             success,
             failure,
             duration_s: end_us as f64 * 1e-6,
-            distance_m: self.drive.vehicle.odometer_m,
+            distance_m: finished_odometer_m.unwrap_or(self.drive.vehicle.odometer_m),
+            end_speed_mps: self.drive.vehicle.speed_mps,
             replans: sinks.plans.saturating_sub(1),
             scout_distance_m,
             victims_reached: reached,
+            standoff_arrivals: standoffs,
+            victims_unreachable: unreachable,
             victims_total: self.world.victims.len(),
             time_limit_s: self.limit_s,
             recovery_requests: sinks.recovery_requests,

@@ -127,6 +127,7 @@ mod tests {
             start: Pose2::new(50.0, 90.0, 0.0),
             victims: vec![Point2::new(50.0, 10.0)],
             obstacle_boxes: obstacles.iter().map(|o| Aabb::of(o)).collect(),
+            area: crate::world::bounds_area([100.0, 100.0]),
             obstacles,
         }
     }

@@ -157,6 +157,7 @@ mod tests {
             start: Pose2::new(1.0, 1.0, 0.0),
             victims: vec![Point2::new(18.0, 18.0)],
             obstacle_boxes: obstacles.iter().map(|o| Aabb::of(o)).collect(),
+            area: crate::world::bounds_area([20.0, 20.0]),
             obstacles,
         };
         let cells = vec![1u8, 1, 2, 0];

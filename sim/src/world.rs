@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use glide_messages::geometry::{Point2, Pose2};
+use glide_messages::Area;
 use glide_params::{self as config, ConfigError, Validate, Validator};
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +32,10 @@ pub struct WorldFile {
     /// Non-traversable obstacles.
     #[serde(default)]
     pub obstacles: Vec<ObstacleEntry>,
+    /// The operating area the ground vehicle must not leave, `[[x, y], ...]` in metres (a
+    /// simple polygon, either winding); the bounds when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub area: Option<Vec<[f64; 2]>>,
 }
 
 /// The `[start]` table.
@@ -156,7 +161,20 @@ impl Validate for WorldFile {
             .collect();
         let inside_obstacle =
             |p: Point2| rings.iter().position(|r| r.as_ref().is_some_and(|r| geometry::contains(r, p)));
+        let area = match &self.area {
+            Some(vs) => match Area::new(vs.iter().map(|v| Point2::new(v[0], v[1])).collect()) {
+                Ok(a) => Some(a),
+                Err(e) => {
+                    v.fail("area", e.to_string());
+                    None
+                }
+            },
+            None => None,
+        };
         let s = self.start;
+        if area.as_ref().is_some_and(|a| !a.contains(Point2::new(s.x, s.y))) {
+            v.fail("start", format!("({}, {}) lies outside the area", s.x, s.y));
+        }
         if !s.heading_deg.is_finite() {
             v.fail("start.heading_deg", "must be finite".into());
         }
@@ -177,6 +195,14 @@ impl Validate for WorldFile {
             }
         }
     }
+}
+
+/// The area of a world without its own: its bounds.
+///
+/// # Panics
+/// If the bounds are not positive and finite (validated worlds' are).
+pub fn bounds_area(bounds_m: [f64; 2]) -> Area {
+    Area::rectangle(Point2::new(0.0, 0.0), Point2::new(bounds_m[0], bounds_m[1])).expect("positive bounds")
 }
 
 /// Why a world could not be loaded: the file, the entry (key path) and line, and what is
@@ -200,6 +226,8 @@ pub struct World {
     pub obstacles: Vec<Vec<Point2>>,
     /// Bounding box of each obstacle, for quick rejection.
     pub obstacle_boxes: Vec<Aabb>,
+    /// The operating area (the bounds unless the file gives one).
+    pub area: Area,
 }
 
 impl World {
@@ -223,7 +251,12 @@ impl World {
     pub fn from_file(file: &WorldFile) -> World {
         let obstacles: Vec<Vec<Point2>> =
             file.obstacles.iter().map(|o| o.ring().expect("validated world has valid obstacles")).collect();
+        let area = match &file.area {
+            Some(vs) => Area::new(vs.iter().map(|v| Point2::new(v[0], v[1])).collect()).expect("validated area"),
+            None => bounds_area(file.bounds_m),
+        };
         World {
+            area,
             name: file.name.clone(),
             bounds_m: file.bounds_m,
             start: Pose2::new(file.start.x, file.start.y, file.start.heading_deg.to_radians()),
@@ -245,7 +278,14 @@ impl World {
                 .iter()
                 .map(|o| ObstacleEntry { polygon: Some(o.iter().map(|p| [p.x, p.y]).collect()), ..Default::default() })
                 .collect(),
+            area: (self.area != bounds_area(self.bounds_m))
+                .then(|| self.area.vertices().iter().map(|p| [p.x, p.y]).collect()),
         }
+    }
+
+    /// Whether every corner of `shape` lies inside the operating area.
+    pub fn inside_area(&self, shape: &[Point2]) -> bool {
+        shape.iter().all(|p| self.area.contains(*p))
     }
 
     /// True when the polygon `shape` touches an obstacle.
@@ -305,6 +345,32 @@ polygon = [[10.0, 10.0], [20.0, 10.0], [15.0, 18.0]]
         let src = GOOD.replace("[start]\nx = 75.0\ny = 140.0\nheading_deg = -90.0\n", "");
         let e = err(&src);
         assert!(e.contains("bad.toml") && e.contains("start"), "{e}");
+    }
+
+    #[test]
+    fn an_area_is_the_bounds_unless_given_and_a_bad_one_is_named() {
+        let w = World::parse(Path::new("w.toml"), GOOD).unwrap();
+        assert_eq!(w.area, bounds_area([150.0, 150.0]));
+        assert_eq!(w.to_file().area, None);
+        let with = GOOD.replace(
+            "bounds_m = [150.0, 150.0]\n",
+            "bounds_m = [150.0, 150.0]\narea = [[0.0, 0.0], [100.0, 0.0], [100.0, 150.0], [0.0, 150.0]]\n",
+        );
+        let w = World::parse(Path::new("w.toml"), &with).unwrap();
+        assert!(w.area.contains(Point2::new(99.0, 10.0)) && !w.area.contains(Point2::new(101.0, 10.0)));
+        assert_eq!(World::from_file(&w.to_file()), w, "a world with its own area writes it");
+        let bowtie = GOOD.replace(
+            "bounds_m = [150.0, 150.0]\n",
+            "bounds_m = [150.0, 150.0]\narea = [[0.0, 0.0], [10.0, 10.0], [10.0, 0.0], [0.0, 10.0]]\n",
+        );
+        let e = err(&bowtie);
+        assert!(e.contains("`area`") && e.contains("intersects itself"), "{e}");
+        let small = GOOD.replace(
+            "bounds_m = [150.0, 150.0]\n",
+            "bounds_m = [150.0, 150.0]\narea = [[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]]\n",
+        );
+        let e = err(&small);
+        assert!(e.contains("`start`") && e.contains("outside the area"), "{e}");
     }
 
     #[test]

@@ -30,7 +30,7 @@ fn the_blocking_area_holds_against_lidar_free_space_then_clears() {
     let recovery =
         RecoveryConfig { stop_hold_s: 0.0, back_off_distance_m: 0.0, blocked_hold_s: hold_s, ..Default::default() };
     let cfg = UgvConfig { recovery, ..UgvConfig::default() };
-    let mut ex = LockStep::new(UgvFlow::new(&cfg, VehicleId(1), 1, None));
+    let mut ex = LockStep::new(UgvFlow::new(&cfg, VehicleId(1), 1, None, None));
     // The vehicle stands at 50, 50 facing east and does not move: its wheels are blocked.
     let pose = Pose2::new(50.0, 50.0, 0.0);
     let victim = Point2::new(80.0, 50.0);
@@ -55,7 +55,7 @@ fn the_blocking_area_holds_against_lidar_free_space_then_clears() {
                 blocked_at = Some(now_us);
                 // The victim is given up: nothing more is commanded, no second
                 // immobilisation renews the hold.
-                let arrival = Arrival { plan_seq: 0, goal: victim, at_s: now_us as f64 * 1e-6 };
+                let arrival = Arrival { plan_seq: 0, victim, standoff_m: 0.0, at_s: now_us as f64 * 1e-6 };
                 ex.inject(104, UgvOutput::Arrival(arrival));
             }
             Some(t) if now_us < t + (hold_s * 1e6) as u64 => {

@@ -164,6 +164,18 @@ pub(crate) fn main(args: Args) -> ExitCode {
                 result.victims_reached, result.victims_total
             ),
         }
+        if result.standoff_arrivals > 0 {
+            println!(
+                "  standoff         {} victim(s) reached from the closest drivable pose",
+                result.standoff_arrivals
+            );
+        }
+        if result.victims_unreachable > 0 {
+            println!(
+                "  unreachable      {} victim(s) given up: no way to them inside the operating area",
+                result.victims_unreachable
+            );
+        }
         println!(
             "  duration         {:.1} s simulated (limit {:.0} s), {:.2} s wall",
             result.duration_s,

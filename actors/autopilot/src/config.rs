@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use glide_messages::{Area, Point2};
 use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
@@ -107,8 +108,29 @@ pub struct OffboardConfig {
     /// Resend an unconfirmed mode or arm command after this long, seconds.
     pub command_retry_s: f64,
     /// Geofence polygon in fleet ENU (x east, y north), metres, at least 3 vertices;
-    /// empty = no fence. Setpoints outside are moved to the nearest point inside.
+    /// empty = the fleet's operating area (`area_enu_m` of the fleet file; see
+    /// [`OffboardConfig::fence_or_area`]), or no fence when the fleet gives none. Setpoints
+    /// outside are moved to the nearest point inside.
     pub geofence_enu_m: Vec<[f64; 2]>,
+}
+
+impl OffboardConfig {
+    /// The geofence: `geofence_enu_m` when given (and valid), else none.
+    pub fn geofence(&self) -> Option<Area> {
+        Area::new(points(&self.geofence_enu_m)).ok()
+    }
+
+    /// This config with the fleet's operating area as its geofence when it gives none.
+    pub fn fence_or_area(mut self, area: Option<&Area>) -> Self {
+        if let (true, Some(a)) = (self.geofence_enu_m.is_empty(), area) {
+            self.geofence_enu_m = a.vertices().iter().map(|p| [p.x, p.y]).collect();
+        }
+        self
+    }
+}
+
+fn points(vertices: &[[f64; 2]]) -> Vec<Point2> {
+    vertices.iter().map(|v| Point2::new(v[0], v[1])).collect()
 }
 
 impl Default for OffboardConfig {
@@ -182,13 +204,11 @@ impl Validate for OffboardConfig {
         v.range("pre_stream_s", self.pre_stream_s, 1.0, 10.0);
         v.range("stale_task_timeout_s", self.stale_task_timeout_s, 0.2, 60.0);
         v.range("command_retry_s", self.command_retry_s, 0.1, 10.0);
-        let fence = &self.geofence_enu_m;
-        v.check("geofence_enu_m", fence.is_empty() || fence.len() >= 3, "a geofence needs at least 3 vertices");
-        v.check(
-            "geofence_enu_m",
-            fence.iter().all(|p| p[0].is_finite() && p[1].is_finite()),
-            "vertices must be finite",
-        );
+        if !self.geofence_enu_m.is_empty() {
+            if let Err(e) = Area::new(points(&self.geofence_enu_m)) {
+                v.fail("geofence_enu_m", e.to_string());
+            }
+        }
     }
 }
 

@@ -18,7 +18,6 @@ pub mod codec;
 pub mod config;
 pub mod frames;
 pub mod geodesy;
-pub mod geofence;
 #[cfg(feature = "shell")]
 pub mod hold;
 pub mod link_state;

@@ -18,12 +18,11 @@
 //! taken as ground level.
 
 use glide_messages::wire::ScoutTask;
-use glide_messages::Point2;
+use glide_messages::{Area, Point2};
 use nalgebra::Vector3;
 
 use crate::config::OffboardConfig;
 use crate::frames::enu_to_ned;
-use crate::geofence::Geofence;
 
 /// Horizontal transit starts this close below `min_altitude_m`.
 pub const AIRBORNE_MARGIN_M: f64 = 0.5;
@@ -94,7 +93,7 @@ pub struct OffboardOutput {
 #[derive(Debug, Clone)]
 pub struct OffboardController {
     cfg: OffboardConfig,
-    fence: Option<Geofence>,
+    fence: Option<Area>,
     phase: OffboardPhase,
     carrot_enu_m: Option<Vector3<f64>>,
     task: Option<(ScoutTask, u64)>,
@@ -105,7 +104,7 @@ pub struct OffboardController {
 impl OffboardController {
     /// A controller with `cfg`'s limits.
     pub fn new(cfg: OffboardConfig) -> Self {
-        let fence = Geofence::new(&cfg.geofence_enu_m);
+        let fence = cfg.geofence();
         Self {
             cfg,
             fence,
@@ -291,6 +290,26 @@ mod tests {
         assert_eq!(c.target_enu_m(&task(10.0, 10.0, 1.0), origin).z, 7.0);
         // NaN or non-positive altitude: the configured default.
         assert_eq!(c.target_enu_m(&task(10.0, 10.0, f32::NAN), origin).z, 17.0);
+    }
+
+    #[test]
+    fn without_its_own_fence_the_scout_is_fenced_by_the_fleets_area() {
+        let area = Area::new(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(60.0, 0.0),
+            Point2::new(60.0, 30.0),
+            Point2::new(0.0, 30.0),
+        ])
+        .unwrap();
+        let open = OffboardConfig { geofence_enu_m: Vec::new(), ..cfg() };
+        let c = OffboardController::new(open.clone().fence_or_area(Some(&area)));
+        let origin = Vector3::new(0.0, 0.0, 2.0);
+        assert_eq!(c.target_enu_m(&task(80.0, 10.0, 15.0), origin), Vector3::new(60.0, 10.0, 17.0));
+        assert_eq!(c.target_enu_m(&task(20.0, -5.0, 15.0), origin), Vector3::new(20.0, 0.0, 17.0));
+        // Its own fence wins; with neither, no fence.
+        assert_eq!(cfg().fence_or_area(Some(&area)).geofence_enu_m, cfg().geofence_enu_m);
+        let unfenced = OffboardController::new(open.fence_or_area(None));
+        assert_eq!(unfenced.target_enu_m(&task(80.0, 10.0, 15.0), origin).x, 80.0);
     }
 
     #[test]

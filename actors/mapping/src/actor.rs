@@ -35,6 +35,8 @@ pub struct MappingArgs {
     pub config: MappingConfig,
     /// Vehicle limits (the dilation uses its width).
     pub ugv: UgvParams,
+    /// The fleet's operating area: everything outside reads occupied.
+    pub area: Option<glide_messages::Area>,
     /// Where window updates go.
     pub sink: GridSink,
 }
@@ -56,7 +58,8 @@ impl Actor for MappingActor {
         _myself: ActorRef<Self::Msg>,
         args: MappingArgs,
     ) -> Result<MappingState, ActorProcessingErr> {
-        Ok(MappingState { node: MappingNode::new(args.config, &args.ugv), sink: args.sink, rejected: 0 })
+        let node = MappingNode::new(args.config, &args.ugv).with_area(args.area);
+        Ok(MappingState { node, sink: args.sink, rejected: 0 })
     }
 
     async fn handle(
@@ -78,9 +81,10 @@ impl Actor for MappingActor {
 }
 
 /// The supervision child spec of the mapping actor (`"mapping"`, permanent).
-pub fn child(config: MappingConfig, ugv: UgvParams, sink: GridSink) -> ChildSpec {
+pub fn child(config: MappingConfig, ugv: UgvParams, area: Option<glide_messages::Area>, sink: GridSink) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
-        Ok((MappingActor, MappingArgs { config: config.clone(), ugv: ugv.clone(), sink: sink.clone() }))
+        let args = MappingArgs { config: config.clone(), ugv: ugv.clone(), area: area.clone(), sink: sink.clone() };
+        Ok((MappingActor, args))
     })
 }
 
@@ -100,7 +104,7 @@ mod tests {
         let got: Arc<Mutex<Vec<GridUpdate>>> = Arc::default();
         let sink_got = got.clone();
         let sink: GridSink = Arc::new(move |u| sink_got.lock().unwrap().push(u));
-        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), sink };
+        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), area: None, sink };
         let (actor, handle) = Actor::spawn(None, MappingActor, args).await.unwrap();
         let meta = Meta { source: VehicleId(3), boot_epoch: 1, seq: 1, stamp_us: 0 };
         let wall = vec![Point2::new(5.0, -1.0), Point2::new(6.0, -1.0), Point2::new(6.0, 1.0), Point2::new(5.0, 1.0)];
@@ -138,7 +142,7 @@ mod tests {
         let got: Arc<Mutex<Vec<GridUpdate>>> = Arc::default();
         let sink_got = got.clone();
         let sink: GridSink = Arc::new(move |u| sink_got.lock().unwrap().push(u));
-        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), sink };
+        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), area: None, sink };
         let (actor, handle) = Actor::spawn(None, MappingActor, args).await.unwrap();
         let square = |cx: f64| {
             vec![

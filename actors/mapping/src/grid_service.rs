@@ -75,6 +75,7 @@ mod tests {
             geometry,
             cells: cells.clone().into(),
             change: MapChange { seq: 7, changed, new_obstacles: true },
+            encloses_area: false,
         };
         out.publish(&update);
         let got = sub.receive_timeout(Duration::from_secs(10)).expect("window received");

@@ -31,6 +31,12 @@ impl Mapper {
         Self { config, map, window }
     }
 
+    /// Bound the map by the fleet's operating area: the window reads everything outside it
+    /// occupied (see [`PlanningWindow`]).
+    pub fn set_area(&mut self, area: Option<glide_messages::Area>) {
+        self.window.set_area(area);
+    }
+
     /// The config it was built with.
     pub fn config(&self) -> &MappingConfig {
         &self.config

@@ -54,6 +54,12 @@ impl MappingNode {
         Self { mapper: Mapper::new(config, ugv) }
     }
 
+    /// This node bounded by the fleet's operating area ([`Mapper::set_area`]).
+    pub fn with_area(mut self, area: Option<glide_messages::Area>) -> Self {
+        self.mapper.set_area(area);
+        self
+    }
+
     /// Handle one input at `now_us`: advance the mapper's time, then apply the input. On
     /// [`MappingMsg::Pose`] the window is re-centred on the vehicle and, when it changed,
     /// emitted once through `emit`; no other input emits. A rejected input is returned as
@@ -73,7 +79,8 @@ impl MappingNode {
             MappingMsg::Pose(p) => {
                 if let Some(change) = self.mapper.refresh(p.position()) {
                     let view = self.mapper.view();
-                    emit(GridUpdate { geometry: view.geometry, cells: Arc::from(view.cells), change });
+                    let encloses_area = self.mapper.window().encloses_area();
+                    emit(GridUpdate { geometry: view.geometry, cells: Arc::from(view.cells), change, encloses_area });
                 }
                 Ok(())
             }

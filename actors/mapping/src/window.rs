@@ -1,5 +1,6 @@
 //! The planning window: a dilated, ego-centred view of the mission map.
 
+use glide_messages::area::Area;
 use glide_messages::geometry::{CellBox, Point2};
 use glide_messages::grid::{CellState, GridGeometry, GridView};
 use glide_messages::local::MapChange;
@@ -14,6 +15,11 @@ use crate::{CellIndex, CellRect, MappingConfig, MissionMap};
 /// The dilation disc holds every cell whose centre lies within `radius + half a cell` of the
 /// occupied cell's centre: an obstacle may sit anywhere in its cell, so the half cell keeps
 /// the vehicle's centre line at least `radius` from it.
+///
+/// With an operating area, every cell whose centre lies outside it reads occupied (and is
+/// dilated like an obstacle), and the window is placed to cover as much of the area as it
+/// can: along an axis where the area fits, it covers the area whole and never moves; along
+/// one where it does not, it follows the vehicle but stays within the area's extent.
 #[derive(Debug, Clone)]
 pub struct PlanningWindow {
     width: u32,
@@ -26,6 +32,8 @@ pub struct PlanningWindow {
     cells: Vec<u8>,
     disc: Vec<(i32, i32)>,
     seq: u64,
+    area: Option<Area>,
+    crossings: Vec<f64>,
 }
 
 impl PlanningWindow {
@@ -54,7 +62,50 @@ impl PlanningWindow {
             cells: vec![CellState::Unknown as u8; w as usize * h as usize],
             disc,
             seq: 0,
+            area: None,
+            crossings: Vec::new(),
         }
+    }
+
+    /// Bound the window by `area` (or no longer); the next refresh rebuilds it whole.
+    pub fn set_area(&mut self, area: Option<Area>) {
+        self.area = area;
+        self.origin = None;
+    }
+
+    /// The operating area, if any.
+    pub fn area(&self) -> Option<&Area> {
+        self.area.as_ref()
+    }
+
+    /// Whether the window, once placed, covers the whole operating area (false without one).
+    pub fn encloses_area(&self) -> bool {
+        let (Some(o), Some((a0, a1))) = (self.origin, self.area_cells()) else { return false };
+        a0.0 >= o.0 && a0.1 >= o.1 && a1.0 <= o.0 + self.width as i32 && a1.1 <= o.1 + self.height as i32
+    }
+
+    /// The cells the area's bounding box spans: first and one past the last, per axis.
+    fn area_cells(&self) -> Option<(CellIndex, CellIndex)> {
+        let (min, max) = self.area.as_ref()?.bounds();
+        let r = self.resolution_m;
+        let lo = ((min.x / r).floor() as i32, (min.y / r).floor() as i32);
+        let hi = ((max.x / r).ceil() as i32, (max.y / r).ceil() as i32);
+        Some((lo, hi))
+    }
+
+    /// Where the window goes for a vehicle in cell `ego`: centred on it, then moved to
+    /// cover the area (see the type's docs).
+    fn placement(&self, ego: CellIndex) -> CellIndex {
+        let centred = (ego.0 - self.width as i32 / 2, ego.1 - self.height as i32 / 2);
+        let Some((lo, hi)) = self.area_cells() else { return centred };
+        let axis = |want: i32, lo: i32, hi: i32, size: i32| {
+            if hi - lo <= size {
+                lo - (size - (hi - lo)) / 2
+            } else {
+                want.clamp(lo, hi - size)
+            }
+        };
+        (axis(centred.0, lo.0, hi.0, self.width as i32), axis(centred.1, lo.1, hi.1, self.height as i32))
     }
 
     /// Where the window lies now (at the ENU origin before the first refresh).
@@ -103,8 +154,7 @@ impl PlanningWindow {
         if crate::raster::check_bounds([ego]).is_err() {
             return None;
         }
-        let ego_cell = map.cell_of(ego);
-        let want = (ego_cell.0 - self.width as i32 / 2, ego_cell.1 - self.height as i32 / 2);
+        let want = self.placement(map.cell_of(ego));
         let changes = map.take_changes();
         let new_obstacles = changes.is_some_and(|(_, n)| n);
         let recentre = match self.origin {
@@ -149,6 +199,16 @@ impl PlanningWindow {
             let start = (y + self.pad) as usize * rw + (r.x0 + self.pad) as usize;
             let n = (r.x1 - r.x0) as usize;
             map.copy_row(o.1 + y, o.0 + r.x0, &mut self.raw[start..start + n]);
+            if let Some(area) = &self.area {
+                mask_outside(
+                    area,
+                    &mut self.crossings,
+                    self.resolution_m,
+                    o.1 + y,
+                    o.0 + r.x0,
+                    &mut self.raw[start..start + n],
+                );
+            }
         }
     }
 
@@ -177,6 +237,23 @@ impl PlanningWindow {
                     }
                 }
             }
+        }
+    }
+}
+
+/// Mark occupied the cells of `row` (map row `y`, first cell at map column `x0`) whose
+/// centre lies outside `area`.
+fn mask_outside(area: &Area, crossings: &mut Vec<f64>, res: f64, y: i32, x0: i32, row: &mut [u8]) {
+    area.crossings_at((f64::from(y) + 0.5) * res, crossings);
+    let occ = CellState::Occupied as u8;
+    let mut spans = crossings.chunks_exact(2).peekable();
+    for (i, cell) in row.iter_mut().enumerate() {
+        let cx = (f64::from(x0) + i as f64 + 0.5) * res;
+        while spans.peek().is_some_and(|s| s[1] < cx) {
+            spans.next();
+        }
+        if !spans.peek().is_some_and(|s| s[0] <= cx) {
+            *cell = occ;
         }
     }
 }

@@ -36,6 +36,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
     let args = MappingArgs {
         config: config.clone(),
         ugv: ugv.clone(),
+        area: None,
         sink: Arc::new(move |u| sink_outputs.lock().unwrap().push((monotonic_us(), u))),
     };
     let (actor, handle) = Actor::spawn(None, MappingActor, args).await.expect("spawn");

@@ -256,3 +256,43 @@ proptest! {
         prop_assert_eq!(m.view().cells.len(), 1600);
     }
 }
+
+#[test]
+fn outside_the_operating_area_reads_occupied_and_the_window_covers_the_area() {
+    use glide_messages::Area;
+    let cfg = MappingConfig { window_width_cells: 100, window_height_cells: 100, ..MappingConfig::default() };
+    let mut m = Mapper::new(cfg, &UgvParams::default());
+    // An L: 0..40 x 0..40 without its north-east quarter; it fits the 50 m window.
+    let ell = vec![
+        Point2::new(0.0, 0.0),
+        Point2::new(40.0, 0.0),
+        Point2::new(40.0, 20.0),
+        Point2::new(20.0, 20.0),
+        Point2::new(20.0, 40.0),
+        Point2::new(0.0, 40.0),
+    ];
+    m.set_area(Some(Area::new(ell).unwrap()));
+    m.refresh(Point2::new(5.0, 5.0)).expect("drawn");
+    assert!(m.window().encloses_area(), "{:?}", m.view().geometry);
+    let v = m.view();
+    assert_eq!(v.state_at(Point2::new(10.0, 10.0)), CellState::Unknown, "inside, unobserved");
+    assert_eq!(v.state_at(Point2::new(30.0, 30.0)), CellState::Occupied, "the notch");
+    assert_eq!(v.state_at(Point2::new(-1.0, 10.0)), CellState::Occupied, "beyond the west edge");
+    // The edge is dilated like an obstacle: the vehicle's centre keeps its half-width and
+    // margin (1.25 m) from it.
+    assert_eq!(v.state_at(Point2::new(1.0, 10.0)), CellState::Occupied);
+    assert_eq!(v.state_at(Point2::new(2.0, 10.0)), CellState::Unknown);
+    // Driving across the area does not move the window: it already covers all of it.
+    let origin = v.geometry.origin;
+    m.refresh(Point2::new(35.0, 5.0));
+    assert_eq!(m.view().geometry.origin, origin);
+
+    // An area larger than the window: it follows the vehicle but stays within the area.
+    let cfg = MappingConfig { window_width_cells: 40, window_height_cells: 40, ..MappingConfig::default() };
+    let mut m = Mapper::new(cfg, &UgvParams::default());
+    m.set_area(Some(Area::rectangle(Point2::new(0.0, 0.0), Point2::new(100.0, 100.0)).unwrap()));
+    m.refresh(Point2::new(2.0, 50.0)).expect("drawn");
+    assert!(!m.window().encloses_area());
+    let g = m.view().geometry;
+    assert!((g.origin.x - 0.0).abs() < 1e-9 && (g.origin.y - 40.0).abs() < 1e-9, "{g:?}");
+}

@@ -62,6 +62,9 @@ pub enum OrderingMsg {
         /// How far the victim may be from it, metres.
         max_m: f64,
     },
+    /// The planner found no way to this victim inside the operating area: it is left out
+    /// of every order from then on.
+    Unreachable(Point2),
 }
 
 /// The ordering node: an [`Ordering`] with the latest inputs it is computed from.
@@ -69,8 +72,8 @@ pub enum OrderingMsg {
 /// Each message updates what it carries and then brings the order up to date, except a
 /// pose while an order exists and no map recompute is pending (the pose alone never calls
 /// for a recompute; it is used at the next one). Nothing is computed before both a window
-/// and a pose have arrived. Victims reported reached are left out of every order from then
-/// on. The same `(now_us, msg)` sequence always gives the same emissions.
+/// and a pose have arrived. Victims reported reached or unreachable are left out of every
+/// order from then on. The same `(now_us, msg)` sequence always gives the same emissions.
 #[derive(Debug, Clone)]
 pub struct OrderingNode {
     ordering: Ordering,
@@ -80,6 +83,7 @@ pub struct OrderingNode {
     pose: Option<Pose2>,
     victims: Vec<Point2>,
     reached: Vec<Point2>,
+    unreachable: Vec<Point2>,
 }
 
 impl OrderingNode {
@@ -92,6 +96,7 @@ impl OrderingNode {
             pose: None,
             victims: Vec::new(),
             reached: Vec::new(),
+            unreachable: Vec::new(),
         }
     }
 
@@ -124,6 +129,15 @@ impl OrderingNode {
                     self.reached.push(v);
                 }
             }
+            OrderingMsg::Unreachable(target) => {
+                let same = self.ordering.config().victim_moved_m.max(1e-6);
+                if let Some(v) = self.victims.iter().find(|v| v.distance(target) <= same).copied() {
+                    if !self.unreachable.contains(&v) {
+                        tracing::warn!(x = v.x, y = v.y, "victim unreachable: left out of the order");
+                        self.unreachable.push(v);
+                    }
+                }
+            }
         }
         self.refresh(now_us, emit);
     }
@@ -137,8 +151,8 @@ impl OrderingNode {
         let change = self.change.take();
         // Reached victims stay reached when the mapper refines their positions a little.
         let same = self.ordering.config().victim_moved_m.max(1e-6);
-        let remaining: Vec<Point2> =
-            self.victims.iter().copied().filter(|v| !self.reached.iter().any(|r| r.distance(*v) <= same)).collect();
+        let done = |v: &Point2| self.reached.iter().chain(&self.unreachable).any(|r| r.distance(*v) <= same);
+        let remaining: Vec<Point2> = self.victims.iter().copied().filter(|v| !done(v)).collect();
         let update = self
             .ordering
             .update(&view, change.as_ref(), pose.position(), &remaining, now_us)
@@ -161,5 +175,10 @@ impl OrderingNode {
     /// The victims reported reached, in the order they were reached.
     pub fn reached(&self) -> &[Point2] {
         &self.reached
+    }
+
+    /// The victims given up as unreachable, in the order they were given up.
+    pub fn unreachable(&self) -> &[Point2] {
+        &self.unreachable
     }
 }

@@ -154,3 +154,22 @@ fn the_same_inputs_give_the_same_emissions() {
     assert_eq!(a.2.len(), 1, "the script reaches a victim");
     assert_eq!(a, b);
 }
+
+#[test]
+fn an_unreachable_victim_is_given_up_and_with_none_left_there_is_no_target() {
+    let mut w = Window::new();
+    let (mut n, first) = started(&mut w);
+    let target = first.first_victim().unwrap();
+    let other = first.second_victim().unwrap();
+    let next = step(&mut n, S, OrderingMsg::Unreachable(target));
+    assert_eq!(next.len(), 1);
+    assert_eq!((next[0].first_victim(), next[0].second_victim()), (Some(other), None));
+    assert_eq!(n.unreachable(), &[target]);
+    assert!(step(&mut n, 2 * S, OrderingMsg::Unreachable(target)).is_empty(), "once is enough");
+    // The victim list arriving again does not bring it back.
+    assert!(step(&mut n, 3 * S, OrderingMsg::Victims(victims())).is_empty());
+    let last = step(&mut n, 4 * S, OrderingMsg::Unreachable(other));
+    assert_eq!(last.len(), 1);
+    assert_eq!(last[0].first_victim(), None, "nothing left: the planner goes idle and the cart holds");
+    assert!(n.reached().is_empty());
+}

@@ -224,7 +224,7 @@ mod tests {
         let publish = |m: &mut Mapper| {
             let change = m.refresh(Point2::default()).unwrap();
             let v = m.view();
-            GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change }
+            GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change, encloses_area: false }
         };
         actor.send_message(PlannerMsg::from(PlannerInput::Map(publish(&mut mapper)))).unwrap();
         actor.send_message(PlannerMsg::from(PlannerInput::Pose(Pose2::default()))).unwrap();

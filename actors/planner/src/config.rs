@@ -43,7 +43,8 @@ pub struct PlannerConfig {
     /// Travel time of an arc relative to a straight of the same length: a small premium
     /// that breaks ties between equal-time routes toward straighter ones (1.0 = pure time).
     pub turn_cost_factor: f64,
-    /// The goal counts as reached within this distance, metres.
+    /// The goal counts as reached within this distance, metres (within a cell for a goal
+    /// moved out of an obstacle's margin).
     pub goal_tolerance_m: f64,
     /// A goal inside an (inflated) obstacle moves to the nearest non-occupied cell within
     /// this radius, metres; none there means `NoPath`.
@@ -65,6 +66,14 @@ pub struct PlannerConfig {
     /// While heading for a proxy goal, replan when less than this much path remains,
     /// metres (the window has moved on and the real goal is farther).
     pub replan_proxy_remaining_m: f64,
+    /// While no path exists, plan again at most this often, seconds (every new window and
+    /// pose would otherwise start a search that fails again).
+    pub no_path_replan_s: f64,
+    /// A target not joined to the vehicle at all (no drivable point near it, or no way to it
+    /// at any heading) for this long, on windows that enclose the whole operating area, is
+    /// reported `Unreachable`, seconds. A target merely out of reach of the current pose
+    /// (facing a wall too closely to turn) stays `NoPath`: recovery backs off.
+    pub unreachable_after_s: f64,
 }
 
 impl Default for PlannerConfig {
@@ -79,12 +88,14 @@ impl Default for PlannerConfig {
             reverse_cost_factor: 2.0,
             turn_cost_factor: 1.05,
             goal_tolerance_m: 1.0,
-            goal_search_radius_m: 3.0,
+            goal_search_radius_m: 4.0,
             start_escape_radius_m: 1.5,
             max_expansions: 400_000,
             replan_off_path_m: 2.0,
             replan_clearance_m: 0.0,
             replan_proxy_remaining_m: 15.0,
+            no_path_replan_s: 1.0,
+            unreachable_after_s: 5.0,
         }
     }
 }
@@ -104,6 +115,8 @@ impl Validate for PlannerConfig {
         v.positive("replan_off_path_m", self.replan_off_path_m);
         v.range("replan_clearance_m", self.replan_clearance_m, 0.0, 20.0);
         v.range("replan_proxy_remaining_m", self.replan_proxy_remaining_m, 0.0, 1000.0);
+        v.range("no_path_replan_s", self.no_path_replan_s, 0.0, 60.0);
+        v.range("unreachable_after_s", self.unreachable_after_s, 0.0, 600.0);
     }
 }
 

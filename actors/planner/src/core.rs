@@ -33,6 +33,8 @@ pub struct PlannerCore {
     pose: Option<Pose2>,
     target: Option<Point2>,
     plan: Option<Plan>,
+    /// Since when the current target has had no path on windows enclosing the area.
+    no_path_since_us: Option<u64>,
 }
 
 impl PlannerCore {
@@ -45,13 +47,19 @@ impl PlannerCore {
             pose: None,
             target: None,
             plan: None,
+            no_path_since_us: None,
         }
     }
 
     /// Take `input`; when the replan rule says so, plan and return the new plan, numbered
     /// `seq` and stamped `stamp_us` (the caller's clock and counter, so numbers keep rising
     /// across restarts of whoever hosts the core).
+    ///
+    /// While the current plan is `NoPath`, windows and poses plan again at most every
+    /// `no_path_replan_s`; once it is `Unreachable`, only a new target (or recovery's
+    /// request) plans again.
     pub fn on(&mut self, input: PlannerInput, seq: u64, stamp_us: u64) -> Option<Plan> {
+        let forced = matches!(input, PlannerInput::Target(_) | PlannerInput::Replan);
         let reason = match input {
             PlannerInput::Map(update) => {
                 let change = update.change;
@@ -59,7 +67,10 @@ impl PlannerCore {
                 match (self.pose, self.target) {
                     (Some(pose), Some(_)) => {
                         let view = GridView { geometry: grid.geometry, cells: &grid.cells };
-                        self.rule.on_map_change(self.plan.as_ref(), pose, &change, &view)
+                        self.rule.on_map_change(self.plan.as_ref(), pose, &change, &view).or_else(|| {
+                            let plan = self.plan.as_ref()?;
+                            closer_goal(&self.planner, plan, &view).then_some(ReplanReason::CloserGoal)
+                        })
                     }
                     _ => None,
                 }
@@ -75,11 +86,28 @@ impl PlannerCore {
             PlannerInput::Target(t) => {
                 let changed = t != self.target;
                 self.target = t;
+                if changed {
+                    self.no_path_since_us = None;
+                }
                 changed.then(|| self.rule.on_victim_added())
             }
             PlannerInput::Replan => self.target.map(|_| ReplanReason::Recovery),
         };
+        let reason = reason.filter(|_| forced || self.replan_allowed(stamp_us));
         reason.and_then(|r| self.replan(r, seq, stamp_us))
+    }
+
+    /// Whether a window or a pose may plan again: always after a path; at most every
+    /// `no_path_replan_s` after `NoPath`; never after `Unreachable`.
+    fn replan_allowed(&self, now_us: u64) -> bool {
+        match &self.plan {
+            Some(p) if p.status == PlanStatus::NoPath => {
+                let every_us = (self.planner.config().no_path_replan_s * 1e6) as u64;
+                now_us.saturating_sub(p.stamp_us) >= every_us
+            }
+            Some(p) => p.status != PlanStatus::Unreachable,
+            None => true,
+        }
     }
 
     fn replan(&mut self, reason: ReplanReason, seq: u64, stamp_us: u64) -> Option<Plan> {
@@ -87,10 +115,28 @@ impl PlannerCore {
             return None;
         };
         let plan = match self.target {
-            None => Plan { seq, stamp_us, goal: pose.position(), status: PlanStatus::Idle, poses: Vec::new() },
+            None => {
+                let here = pose.position();
+                Plan { seq, stamp_us, target: here, goal: here, status: PlanStatus::Idle, poses: Vec::new() }
+            }
             Some(victim) => {
                 let view = GridView { geometry: grid.geometry, cells: &grid.cells };
-                let (plan, stats) = self.planner.plan_to_victim(&view, pose, victim, seq, stamp_us);
+                let (mut plan, stats) = self.planner.plan_to_victim(&view, pose, victim, seq, stamp_us);
+                if plan.status == PlanStatus::NoPath && stats.disconnected && grid.encloses_area {
+                    let since = *self.no_path_since_us.get_or_insert(stamp_us);
+                    let after_us = (self.planner.config().unreachable_after_s * 1e6) as u64;
+                    if stamp_us.saturating_sub(since) >= after_us {
+                        plan.status = PlanStatus::Unreachable;
+                        tracing::warn!(
+                            x = victim.x,
+                            y = victim.y,
+                            no_path_s = stamp_us.saturating_sub(since) as f64 * 1e-6,
+                            "victim unreachable: no path inside the operating area"
+                        );
+                    }
+                } else {
+                    self.no_path_since_us = None;
+                }
                 tracing::debug!(?reason, status = ?plan.status, expansions = stats.expansions, "replanned");
                 plan
             }
@@ -98,6 +144,16 @@ impl PlannerCore {
         self.plan = Some(plan.clone());
         Some(plan)
     }
+}
+
+/// Whether `plan` ends at a stand-in for its victim (the victim lies in an obstacle's
+/// margin) and `view` now allows a goal more than a cell closer to the victim.
+fn closer_goal(planner: &Planner, plan: &Plan, view: &GridView<'_>) -> bool {
+    if plan.status != PlanStatus::ReachesGoal || plan.goal == plan.target {
+        return false;
+    }
+    let now = plan.goal.distance(plan.target);
+    planner.relocate_goal(view, plan.target).is_some_and(|g| g.distance(plan.target) + view.geometry.resolution_m < now)
 }
 
 /// The inputs a new incarnation of the planner starts from: the latest of each, kept by the
@@ -150,7 +206,55 @@ mod tests {
         let mut mapper = Mapper::new(MappingConfig::default(), &UgvParams::default());
         let change = mapper.refresh(Point2::default()).unwrap();
         let v = mapper.view();
-        GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change }
+        GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change, encloses_area: false }
+    }
+
+    /// A 20 m x 20 m area, all of it in a 50 m window, cut in two by a wall at y = 10.
+    fn cut_area(encloses: bool) -> GridUpdate {
+        use glide_mapping::evidence::Source;
+        use glide_messages::Area;
+        let cfg = MappingConfig { window_width_cells: 100, window_height_cells: 100, ..MappingConfig::default() };
+        let mut mapper = Mapper::new(cfg, &UgvParams::default());
+        mapper.set_area(Some(Area::rectangle(Point2::new(0.0, 0.0), Point2::new(20.0, 20.0)).unwrap()));
+        let wall = [Point2::new(-1.0, 9.5), Point2::new(21.0, 9.5), Point2::new(21.0, 10.5), Point2::new(-1.0, 10.5)];
+        mapper.map_mut().add_obstacle_polygon(&wall, Source::Aerial).unwrap();
+        let change = mapper.refresh(Point2::new(10.0, 15.0)).unwrap();
+        let v = mapper.view();
+        assert!(mapper.window().encloses_area());
+        GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change, encloses_area: encloses }
+    }
+
+    /// Feed `grid`, then a pose every 100 ms for 8 s; the plans made, with their times.
+    fn no_path_run(grid: GridUpdate) -> Vec<(u64, PlanStatus)> {
+        let mut core = PlannerCore::new(PlannerConfig::default(), &UgvParams::default());
+        let mut plans = Vec::new();
+        let _ = core.on(PlannerInput::Map(grid.clone()), 1, 0);
+        let _ = core.on(PlannerInput::Pose(Pose2::new(10.0, 15.0, 0.0)), 2, 0);
+        plans.extend(core.on(PlannerInput::Target(Some(Point2::new(10.0, 5.0))), 3, 0).map(|p| (0, p.status)));
+        for k in 1..=80u64 {
+            let t = k * 100_000;
+            let input = if k % 2 == 0 {
+                PlannerInput::Map(grid.clone())
+            } else {
+                PlannerInput::Pose(Pose2::new(10.0, 15.0, 0.0))
+            };
+            plans.extend(core.on(input, 3 + k, t).map(|p| (t, p.status)));
+        }
+        plans
+    }
+
+    #[test]
+    fn while_no_path_exists_it_plans_once_a_second_and_gives_up_on_an_enclosing_window() {
+        let plans = no_path_run(cut_area(true));
+        assert_eq!(plans[0], (0, PlanStatus::NoPath));
+        assert!(plans.windows(2).all(|w| w[1].0 - w[0].0 >= 1_000_000), "at most once a second: {plans:?}");
+        let given_up: Vec<_> = plans.iter().filter(|p| p.1 == PlanStatus::Unreachable).collect();
+        assert_eq!(given_up.len(), 1, "reported once, then no more plans: {plans:?}");
+        assert_eq!(plans.last().unwrap(), &(5_000_000, PlanStatus::Unreachable));
+        // The same map on a window that does not cover the whole area: more of the map may
+        // open a way, so it keeps trying, once a second.
+        let plans = no_path_run(cut_area(false));
+        assert!(plans.iter().all(|p| p.1 == PlanStatus::NoPath) && plans.len() == 9, "{plans:?}");
     }
 
     #[test]

@@ -49,6 +49,8 @@ pub enum WireInput<'a> {
         cells: &'a [u8],
         /// What changed.
         change: MapChange,
+        /// The window covers the whole operating area.
+        encloses_area: bool,
     },
     /// A pose.
     Pose(Pose2),
@@ -66,7 +68,12 @@ impl<'a> WireInput<'a> {
     /// The wire form of `input` (borrowing the window's cells).
     pub fn of(input: &'a PlannerInput) -> Self {
         match input {
-            PlannerInput::Map(g) => WireInput::Map { geometry: g.geometry, cells: &g.cells, change: g.change },
+            PlannerInput::Map(g) => WireInput::Map {
+                geometry: g.geometry,
+                cells: &g.cells,
+                change: g.change,
+                encloses_area: g.encloses_area,
+            },
             PlannerInput::Pose(p) => WireInput::Pose(*p),
             PlannerInput::Target(t) => WireInput::Target(*t),
             PlannerInput::Replan => WireInput::Replan,
@@ -76,7 +83,7 @@ impl<'a> WireInput<'a> {
     /// Back to an input, checking that the cells fill the geometry.
     pub fn into_input(self) -> Result<PlannerInput, String> {
         Ok(match self {
-            WireInput::Map { geometry, cells, change } => {
+            WireInput::Map { geometry, cells, change, encloses_area } => {
                 let g = geometry;
                 let sized = crate::planner::RESOLUTION_RANGE_M.contains(&g.resolution_m);
                 if !(sized && g.origin.is_finite()) || g.width == 0 || g.height == 0 {
@@ -90,7 +97,7 @@ impl<'a> WireInput<'a> {
                         cells.len()
                     ));
                 }
-                PlannerInput::Map(GridUpdate { geometry, cells: Arc::from(cells), change })
+                PlannerInput::Map(GridUpdate { geometry, cells: Arc::from(cells), change, encloses_area })
             }
             WireInput::Pose(p) => PlannerInput::Pose(p),
             WireInput::Target(t) => PlannerInput::Target(t),
@@ -143,7 +150,12 @@ mod tests {
         let change = mapper.refresh(Point2::default()).unwrap();
         let v = mapper.view();
         let inputs = [
-            PlannerInput::Map(GridUpdate { geometry: v.geometry, cells: Arc::from(v.cells), change }),
+            PlannerInput::Map(GridUpdate {
+                geometry: v.geometry,
+                cells: Arc::from(v.cells),
+                change,
+                encloses_area: false,
+            }),
             PlannerInput::Pose(Pose2::default()),
             PlannerInput::Target(Some(Point2::new(25.0, 5.0))),
         ];
@@ -164,12 +176,20 @@ mod tests {
         assert!(host.handle(&[0xff, 0xff, 0xff]).unwrap_err().contains("malformed"));
         let g = GridGeometry { origin: Point2::default(), resolution_m: 0.5, width: 10, height: 10 };
         let change = MapChange { seq: 1, changed: glide_messages::geometry::CellBox::default(), new_obstacles: false };
-        let short = Request { seq: 1, stamp_us: 0, input: WireInput::Map { geometry: g, cells: &[0; 3], change } };
+        let short = Request {
+            seq: 1,
+            stamp_us: 0,
+            input: WireInput::Map { geometry: g, cells: &[0; 3], change, encloses_area: false },
+        };
         let err = host.handle(&postcard::to_stdvec(&short).unwrap()).unwrap_err();
         assert!(err.contains("carries 3 bytes"), "{err}");
         let flat = GridGeometry { resolution_m: 0.0, ..g };
         let cells = [0u8; 100];
-        let bad = Request { seq: 1, stamp_us: 0, input: WireInput::Map { geometry: flat, cells: &cells, change } };
+        let bad = Request {
+            seq: 1,
+            stamp_us: 0,
+            input: WireInput::Map { geometry: flat, cells: &cells, change, encloses_area: false },
+        };
         let err = host.handle(&postcard::to_stdvec(&bad).unwrap()).unwrap_err();
         assert!(err.contains("is not a grid the planner takes"), "{err}");
     }

@@ -100,6 +100,25 @@ pub struct GoalRegion {
     pub point: Point2,
     /// Reached within this distance, metres.
     pub tolerance_m: f64,
+    /// The final pose's spine: this far ahead of and behind the body centre along its
+    /// heading must be clear too, metres (see [`spine_clear`]).
+    pub spine_m: f64,
+}
+
+/// Whether the spine of a body centred at `(x, y)` heading `heading_rad` is clear on
+/// `view`: every point up to `spine_m` ahead and behind, half a cell apart, lies in a
+/// non-occupied cell (off the window counts as clear, as unknown does). The window is
+/// dilated by the half-width, so a clear spine of half the length less half the width is a
+/// clear footprint; along a path the centre sweeps the spine itself, at its end it does
+/// not (a path ending head-on at an obstacle's margin would leave the bumper in it).
+pub fn spine_clear(view: &GridView<'_>, x: f64, y: f64, heading_rad: f64, spine_m: f64) -> bool {
+    let step = view.geometry.resolution_m / 2.0;
+    let n = (spine_m / step).ceil() as i32;
+    let (s, c) = heading_rad.sin_cos();
+    (-n..=n).all(|i| {
+        let d = (f64::from(i) * step).clamp(-spine_m, spine_m);
+        view.state_at(Point2::new(x + c * d, y + s * d)) != CellState::Occupied
+    })
 }
 
 /// Where collisions are forgiven: within `radius_m` of `centre` (the start-escape rule).
@@ -243,7 +262,7 @@ impl Lattice {
                 }
             }
             let (gx, gy) = (sx - goal.point.x, sy - goal.point.y);
-            if gx * gx + gy * gy <= tol2 {
+            if gx * gx + gy * gy <= tol2 && spine_clear(view, sx, sy, s.heading_rad, goal.spine_m) {
                 let frac = s.s_m / prim.length_m;
                 return Some(Successor {
                     primitive: p,

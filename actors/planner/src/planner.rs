@@ -8,7 +8,7 @@ use glide_messages::grid::{CellState, GridGeometry, GridView};
 use glide_messages::local::{Plan, PlanStatus};
 use glide_params::UgvParams;
 
-use crate::lattice::{Escape, GoalRegion, Lattice, LatticePose, Successor};
+use crate::lattice::{spine_clear, Escape, GoalRegion, Lattice, LatticePose, Successor};
 use crate::state_index::StateIndex;
 use crate::{proxy_goal, FieldBound, GoalKind, Heuristic, HeuristicKind, LazyField, PlannerConfig};
 
@@ -24,6 +24,11 @@ pub struct SearchStats {
     pub expansions: u32,
     /// Successor nodes created or improved.
     pub generated: u32,
+    /// The search failed because the goal is not joined to the start at all on this
+    /// window: no drivable cell near it, or the combined heuristic's 2D distance field
+    /// does not reach the start. No other heading, no back-off and no longer search can
+    /// find a path on this map (a search that merely ran out of motions leaves it false).
+    pub disconnected: bool,
 }
 
 /// The outcome of [`Planner::plan`].
@@ -122,7 +127,8 @@ impl Planner {
         seq: u64,
         stamp_us: u64,
     ) -> (Plan, SearchStats) {
-        let mut plan = Plan { seq, stamp_us, goal: victim, status: PlanStatus::NoPath, poses: Vec::new() };
+        let mut plan =
+            Plan { seq, stamp_us, target: victim, goal: victim, status: PlanStatus::NoPath, poses: Vec::new() };
         let Some(goal) = proxy_goal(view, start.position(), victim) else {
             return (plan, SearchStats::default());
         };
@@ -182,7 +188,9 @@ impl Planner {
         let Some(start_cell) = g.cell_of(start.position()) else {
             return result;
         };
+        let asked = goal;
         let Some(goal) = self.relocate_goal(view, goal) else {
+            result.stats.disconnected = true;
             return result;
         };
         result.goal = goal;
@@ -198,13 +206,21 @@ impl Planner {
             }
             // Grows the field from the goal to the start: the band the search will ask about.
             if escape.is_none() && self.field.metres(view, start_cell.0, start_cell.1).is_none() {
+                result.stats.disconnected = true;
                 return result;
             }
         }
-        let tol = self.config.goal_tolerance_m;
+        // A goal moved out of an obstacle's margin is the closest drivable point to the
+        // victim: end in its cell (within half its diagonal), not anywhere within the
+        // tolerance (the first pose in reach would be on the near side, farther away).
+        let tol = if goal == asked {
+            self.config.goal_tolerance_m
+        } else {
+            self.config.goal_tolerance_m.min(g.resolution_m * std::f64::consts::FRAC_1_SQRT_2)
+        };
         // The planner reads its lazily grown field itself (`Heuristic::with_field`).
         let h = Heuristic::new(self.config.lambda, self.ugv.max_speed_mps, goal, tol);
-        let region = GoalRegion { point: goal, tolerance_m: tol };
+        let region = GoalRegion { point: goal, tolerance_m: tol, spine_m: self.spine_m() };
         let bins = self.lattice.bins() as usize;
         self.index.reset(g.len(), bins);
         self.nodes.clear();
@@ -381,7 +397,26 @@ impl Planner {
 
     /// The goal itself, or when its cell is occupied the nearest non-occupied cell centre
     /// within the goal search radius; `None` when the goal is off the grid or boxed in.
-    fn relocate_goal(&self, view: &GridView<'_>, goal: Point2) -> Option<Point2> {
+    /// Half the length less half the width: how far the body reaches beyond the window's
+    /// dilation ahead and behind its centre, metres.
+    fn spine_m(&self) -> f64 {
+        (self.ugv.length_m - self.ugv.width_m).max(0.0) / 2.0
+    }
+
+    /// Whether the body fits with its centre at `c` at some of the lattice's headings.
+    fn fits(&self, view: &GridView<'_>, c: Point2) -> bool {
+        let bins = self.lattice.bins();
+        (0..bins).any(|b| {
+            let h = f64::from(b) * std::f64::consts::TAU / f64::from(bins);
+            spine_clear(view, c.x, c.y, h, self.spine_m())
+        })
+    }
+
+    /// The point the planner plans to for `goal` on `view`: the goal itself, or the closest
+    /// non-occupied cell centre within `goal_search_radius_m` where the body fits at some
+    /// heading, when the goal lies in an occupied cell (`None` when there is none, or the
+    /// goal is off the window). Beside an obstacle is often closer than head-on.
+    pub fn relocate_goal(&self, view: &GridView<'_>, goal: Point2) -> Option<Point2> {
         let g = view.geometry;
         let (gx, gy) = g.cell_of(goal)?;
         if view.state(gx, gy) != CellState::Occupied {
@@ -400,7 +435,7 @@ impl Planner {
                 }
                 let c = g.center_of(x as u32, y as u32);
                 let d = c.distance(goal);
-                if d <= self.config.goal_search_radius_m && best.is_none_or(|(_, bd)| d < bd) {
+                if d <= self.config.goal_search_radius_m && best.is_none_or(|(_, bd)| d < bd) && self.fits(view, c) {
                     best = Some((c, d));
                 }
             }

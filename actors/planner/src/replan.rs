@@ -25,6 +25,9 @@ pub enum ReplanReason {
     ProxyNearlyReached,
     /// Recovery moved the vehicle (backed off, blocked cells added) and asks for a new plan.
     Recovery,
+    /// The plan ends at the closest drivable point to a victim inside an obstacle's
+    /// margin, and the map now allows a closer one.
+    CloserGoal,
 }
 
 /// The replan rule, with its thresholds from [`PlannerConfig`].

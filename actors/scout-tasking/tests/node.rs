@@ -15,7 +15,14 @@ fn node() -> ScoutTaskingNode {
 
 fn straight() -> Plan {
     let poses = (0..=100).map(|k| Pose2::new(k as f64 * 0.5, 0.0, 0.0)).collect();
-    Plan { seq: 1, stamp_us: 0, goal: Point2::new(50.0, 0.0), status: PlanStatus::ReachesGoal, poses }
+    Plan {
+        seq: 1,
+        stamp_us: 0,
+        target: Point2::new(50.0, 0.0),
+        goal: Point2::new(50.0, 0.0),
+        status: PlanStatus::ReachesGoal,
+        poses,
+    }
 }
 
 fn handle(n: &mut ScoutTaskingNode, now_us: u64, msg: ScoutTaskingMsg) -> Vec<WireMessage> {

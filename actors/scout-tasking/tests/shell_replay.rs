@@ -27,6 +27,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
     let plan = Plan {
         seq: 1,
         stamp_us: 0,
+        target: Point2::new(60.0, 0.0),
         goal: Point2::new(60.0, 0.0),
         status: PlanStatus::ReachesGoal,
         poses: (0..=120).map(|i| Pose2::new(0.5 * f64::from(i), 0.0, 0.0)).collect(),

@@ -7,7 +7,14 @@ use glide_scout_tasking::{extension_target, AdaptiveLeadConfig, ScoutInputs, Sco
 
 fn plan(points: impl IntoIterator<Item = (f64, f64)>, status: PlanStatus) -> Plan {
     let poses: Vec<Pose2> = points.into_iter().map(|(x, y)| Pose2::new(x, y, 0.0)).collect();
-    Plan { seq: 1, stamp_us: 0, goal: poses.last().unwrap().position(), status, poses }
+    Plan {
+        seq: 1,
+        stamp_us: 0,
+        target: poses.last().unwrap().position(),
+        goal: poses.last().unwrap().position(),
+        status,
+        poses,
+    }
 }
 
 fn inputs<'a>(vehicle: Pose2, plan: Option<&'a Plan>, beyond: Option<Point2>) -> ScoutInputs<'a> {

@@ -31,9 +31,16 @@ pub struct TrackingConfig {
     pub min_steering_speed_mps: f64,
     /// Deceleration planned toward the plan's end: `v ≤ √(2 a d)`, m/s².
     pub goal_decel_mps2: f64,
-    /// Within this distance of a victim (a plan that reaches its goal) the vehicle has
-    /// arrived, metres.
+    /// With its body centre within this distance of a victim (a plan that reaches its goal)
+    /// the vehicle has arrived, metres.
     pub arrival_radius_m: f64,
+    /// At the end of a plan to a victim it cannot get within `arrival_radius_m` of (the
+    /// victim lies inside an obstacle's margin), the vehicle has arrived at a standoff when
+    /// the victim is at most this far from its body centre, metres.
+    pub max_standoff_m: f64,
+    /// Within this much of a plan's end, and below `standstill_mps`, the vehicle stands at
+    /// its end, metres.
+    pub end_of_path_m: f64,
     /// Farther than this from the plan, the vehicle stops and waits for a replan, metres.
     pub max_path_offset_m: f64,
     /// Speed PID: proportional gain on the speed error (m/s per m/s).
@@ -72,6 +79,8 @@ impl Default for TrackingConfig {
             min_steering_speed_mps: 0.3,
             goal_decel_mps2: 0.5,
             arrival_radius_m: 2.0,
+            max_standoff_m: 5.0,
+            end_of_path_m: 0.5,
             max_path_offset_m: 5.0,
             speed_kp: 0.3,
             speed_ki: 0.1,
@@ -104,6 +113,13 @@ impl Validate for TrackingConfig {
         v.range("min_steering_speed_mps", self.min_steering_speed_mps, 0.0, 10.0);
         v.positive("goal_decel_mps2", self.goal_decel_mps2);
         v.positive("arrival_radius_m", self.arrival_radius_m);
+        v.range("max_standoff_m", self.max_standoff_m, 0.0, 50.0);
+        v.check(
+            "max_standoff_m",
+            self.max_standoff_m >= self.arrival_radius_m,
+            format!("{} is below arrival_radius_m ({})", self.max_standoff_m, self.arrival_radius_m),
+        );
+        v.range("end_of_path_m", self.end_of_path_m, 0.05, 5.0);
         v.positive("max_path_offset_m", self.max_path_offset_m);
         v.range("speed_kp", self.speed_kp, 0.0, 10.0);
         v.range("speed_ki", self.speed_ki, 0.0, 10.0);

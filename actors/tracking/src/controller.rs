@@ -14,8 +14,11 @@ use crate::steering::SteeringLimiter;
 pub struct Arrival {
     /// The plan that was followed.
     pub plan_seq: u64,
-    /// Its goal (the victim).
-    pub goal: Point2,
+    /// Its target (the victim).
+    pub victim: Point2,
+    /// The distance from the body centre to the victim, metres: within the arrival radius,
+    /// or up to the maximum standoff when the plan ended short of it.
+    pub standoff_m: f64,
     /// When, seconds (the `now_s` of the step).
     pub at_s: f64,
 }
@@ -78,8 +81,10 @@ impl TrackingController {
     /// A non-finite `now_s`, or time running backwards, returns a fault stop with the
     /// steering unchanged; the same `now_s` again returns the previous command. The first
     /// tick only starts the clock (a stop). Non-finite pose, speed or plan poses give a
-    /// fault stop. A plan that reaches its goal within `arrival_radius_m` is an [`Arrival`]
-    /// (see [`Self::take_arrival`]); the vehicle then holds until a plan with another
+    /// fault stop. A plan that reaches its goal is an [`Arrival`] (see
+    /// [`Self::take_arrival`]) once the body centre is within `arrival_radius_m` of its
+    /// target, or once the vehicle is at the plan's end with the target within
+    /// `max_standoff_m` once it stands at the plan's end; the vehicle then holds until a plan with another
     /// sequence number comes.
     pub fn step(&mut self, now_s: f64, pose: Pose2, speed_mps: f64, plan: Option<&Plan>) -> ControlCommand {
         if !now_s.is_finite() || self.last_time_s.is_some_and(|t| now_s < t) {
@@ -143,15 +148,25 @@ impl TrackingController {
             return Err(Hold::Stop);
         }
         let here = pose.position();
-        if plan.status == PlanStatus::ReachesGoal
-            && plan.goal.is_finite()
-            && here.distance(plan.goal) <= self.config.arrival_radius_m
-        {
-            self.arrived_seq = Some(plan.seq);
-            self.pending_arrival = Some(Arrival { plan_seq: plan.seq, goal: plan.goal, at_s: now_s });
-            return Err(Hold::Stop);
+        let at = self.path.locate(here);
+        if plan.status == PlanStatus::ReachesGoal && plan.target.is_finite() {
+            // `pose` is the rear axle; victims are judged from the body centre.
+            let (s, c) = pose.heading_rad.sin_cos();
+            let a = self.ugv.wheelbase_m / 2.0;
+            let standoff_m = Point2::new(here.x + a * c, here.y + a * s).distance(plan.target);
+            // At rest at the plan's end: as close as this plan gets.
+            let at_end = speed_mps.abs() <= self.config.standstill_mps
+                && at.is_some_and(|at| {
+                    at.remaining_m <= self.config.end_of_path_m && at.offset_m <= self.config.max_path_offset_m
+                });
+            if standoff_m <= self.config.arrival_radius_m || (at_end && standoff_m <= self.config.max_standoff_m) {
+                self.arrived_seq = Some(plan.seq);
+                self.pending_arrival =
+                    Some(Arrival { plan_seq: plan.seq, victim: plan.target, standoff_m, at_s: now_s });
+                return Err(Hold::Stop);
+            }
         }
-        let at = self.path.locate(here).ok_or(Hold::Stop)?;
+        let at = at.ok_or(Hold::Stop)?;
         if at.offset_m > self.config.max_path_offset_m {
             return Err(Hold::Stop);
         }

@@ -40,6 +40,7 @@ fn wild_plan() -> impl Strategy<Value = Option<Plan>> {
     let plan = (0u64..4, status, poses, wild_f64(), wild_f64()).prop_map(|(seq, status, poses, gx, gy)| Plan {
         seq,
         stamp_us: 0,
+        target: Point2::new(gx, gy),
         goal: Point2::new(gx, gy),
         status,
         poses,
@@ -51,7 +52,14 @@ fn wild_plan() -> impl Strategy<Value = Option<Plan>> {
 /// hard (sharp zig-zags), not only in fault stops.
 fn zigzag_plan() -> Plan {
     let poses = (0..80).map(|k| Pose2::new(k as f64 * 0.5, if (k / 6) % 2 == 0 { 0.0 } else { 2.5 }, 0.0)).collect();
-    Plan { seq: 9, stamp_us: 0, goal: Point2::new(39.5, 0.0), status: PlanStatus::ReachesProxyGoal, poses }
+    Plan {
+        seq: 9,
+        stamp_us: 0,
+        target: Point2::new(39.5, 0.0),
+        goal: Point2::new(39.5, 0.0),
+        status: PlanStatus::ReachesProxyGoal,
+        poses,
+    }
 }
 
 #[derive(Debug, Clone)]

@@ -15,7 +15,14 @@ fn node() -> TrackingNode {
 
 fn straight(seq: u64) -> Plan {
     let poses = (0..=100).map(|k| Pose2::new(k as f64 * 0.5, 0.0, 0.0)).collect();
-    Plan { seq, stamp_us: 0, goal: Point2::new(50.0, 0.0), status: PlanStatus::ReachesGoal, poses }
+    Plan {
+        seq,
+        stamp_us: 0,
+        target: Point2::new(50.0, 0.0),
+        goal: Point2::new(50.0, 0.0),
+        status: PlanStatus::ReachesGoal,
+        poses,
+    }
 }
 
 fn handle(n: &mut TrackingNode, now_us: u64, msg: TrackingMsg) -> Vec<TrackingOut> {
@@ -71,7 +78,7 @@ fn plan_pose_and_ticks_drive_and_the_goal_is_one_arrival() {
     let out = handle(&mut n, now, TrackingMsg::Tick);
     let [TrackingOut::Command(stop), TrackingOut::Arrival(a)] = out[..] else { panic!("command, arrival: {out:?}") };
     assert_eq!(stop.target_speed_mps, 0.0);
-    assert_eq!((a.plan_seq, a.goal), (1, Point2::new(50.0, 0.0)));
+    assert_eq!((a.plan_seq, a.victim), (1, Point2::new(50.0, 0.0)));
     assert_eq!(a.at_s, now as f64 / 1e6);
     for _ in 0..10 {
         now += period;

@@ -46,7 +46,14 @@ async fn commands_flow_and_an_arrival_is_reported() {
 
     // A plan and a pose on it: the vehicle is told to move.
     let poses = (0..=100).map(|k| Pose2::new(k as f64 * 0.5, 0.0, 0.0)).collect();
-    let plan = Plan { seq: 1, stamp_us: 0, goal: Point2::new(50.0, 0.0), status: PlanStatus::ReachesGoal, poses };
+    let plan = Plan {
+        seq: 1,
+        stamp_us: 0,
+        target: Point2::new(50.0, 0.0),
+        goal: Point2::new(50.0, 0.0),
+        status: PlanStatus::ReachesGoal,
+        poses,
+    };
     actor.cast(TrackingMsg::Plan(plan)).unwrap();
     actor.cast(TrackingMsg::Pose(Pose2::new(0.0, 0.0, 0.0), 0.0)).unwrap();
     let (moving, cmd_rx) = tokio::task::spawn_blocking(move || {

@@ -29,7 +29,14 @@ impl Cart {
 fn straight(seq: u64, to_x: f64) -> Plan {
     let n = (to_x / 0.5) as usize;
     let poses = (0..=n).map(|k| Pose2::new(k as f64 * 0.5, 0.0, 0.0)).collect();
-    Plan { seq, stamp_us: 0, goal: Point2::new(n as f64 * 0.5, 0.0), status: PlanStatus::ReachesGoal, poses }
+    Plan {
+        seq,
+        stamp_us: 0,
+        target: Point2::new(n as f64 * 0.5, 0.0),
+        goal: Point2::new(n as f64 * 0.5, 0.0),
+        status: PlanStatus::ReachesGoal,
+        poses,
+    }
 }
 
 #[test]
@@ -59,7 +66,9 @@ fn converges_onto_a_straight_path_and_arrives_once() {
     assert!(top_speed > 1.8, "reached cruise: {top_speed}");
     assert_eq!(arrivals.len(), 1, "{arrivals:?}");
     assert_eq!(arrivals[0].plan_seq, 1);
-    assert!(cart.pose.position().distance(plan.goal) <= cfg.arrival_radius_m + 0.5);
+    // Arrival is judged from the body centre, half a wheelbase ahead of the rear axle.
+    let centre = Point2::new(cart.pose.x + ugv.wheelbase_m / 2.0 * cart.pose.heading_rad.cos(), cart.pose.y);
+    assert!(centre.distance(plan.target) <= cfg.arrival_radius_m + 0.5, "{centre:?}");
     assert!(cart.speed < 0.05, "stopped at the victim: {}", cart.speed);
     let hold = c.last_command();
     assert_eq!(hold.target_speed_mps, 0.0);
@@ -84,7 +93,9 @@ fn slows_for_a_sharp_bend_and_near_the_end() {
     }
     poses.extend((1..=40).map(|k| Pose2::new(30.0 + r, r + k as f64 * 0.5, 0.0)));
     let goal = Point2::new(30.0 + r, r + 20.0);
-    let plan = Plan { seq: 1, stamp_us: 0, goal, status: PlanStatus::ReachesGoal, poses };
+    // The plan is for the rear axle: the victim lies half a wheelbase beyond its end.
+    let target = Point2::new(goal.x, goal.y + ugv.wheelbase_m / 2.0);
+    let plan = Plan { seq: 1, stamp_us: 0, target, goal, status: PlanStatus::ReachesGoal, poses };
     let mut c = TrackingController::new(cfg.clone(), &ugv);
     let mut cart = Cart { pose: Pose2::new(0.0, 0.0, 0.0), speed: 0.0 };
     let dt = 0.05;
@@ -152,7 +163,7 @@ fn right_turn(seq: u64, x0: f64, r: f64) -> (Plan, Vec<Point2>) {
     let poses: Vec<Pose2> = (0..=(length / 0.5) as usize).map(|k| point(k as f64 * 0.5)).collect();
     let dense = (0..=(length / 0.05) as usize).map(|k| point(k as f64 * 0.05).position()).collect();
     let goal = poses.last().unwrap().position();
-    (Plan { seq, stamp_us: 0, goal, status: PlanStatus::ReachesGoal, poses }, dense)
+    (Plan { seq, stamp_us: 0, target: goal, goal, status: PlanStatus::ReachesGoal, poses }, dense)
 }
 
 /// Drive 20 m of straight path at cruise, then hand over a plan that turns right at once:
@@ -176,6 +187,9 @@ fn turn_after_straight(cfg: &TrackingConfig) -> (f64, f64) {
         let cmd = c.step(k as f64 * dt, cart.pose, cart.speed, Some(&turn));
         cart.advance(&cmd, &ugv, dt);
         k += 1;
+        if c.take_arrival().is_some() {
+            break;
+        }
         slowest = slowest.min(cmd.target_speed_mps);
         let offset = dense.iter().map(|p| p.distance(cart.pose.position())).fold(f64::INFINITY, f64::min);
         worst = worst.max(offset);
@@ -201,4 +215,38 @@ fn slows_while_the_steering_slews_and_drifts_less_for_it() {
     assert!(slowest >= cfg.min_steering_speed_mps - 1e-9, "never below the floor: {slowest}");
     assert!(slowest_uncapped > 1.0, "{slowest_uncapped}");
     assert!(drift < 0.75 * drift_uncapped, "drift {drift} vs {drift_uncapped} uncapped");
+}
+
+/// Follow `plan` from the origin for 60 s; the arrivals reported and the cart's end.
+fn follow(plan: &Plan) -> (Vec<glide_tracking::Arrival>, Cart) {
+    let ugv = UgvParams::default();
+    let mut c = TrackingController::new(TrackingConfig::default(), &ugv);
+    let mut cart = Cart { pose: Pose2::new(0.0, 0.0, 0.0), speed: 0.0 };
+    let mut arrivals = Vec::new();
+    for k in 0..1200 {
+        let cmd = c.step(k as f64 * 0.05, cart.pose, cart.speed, Some(plan));
+        cart.advance(&cmd, &ugv, 0.05);
+        arrivals.extend(c.take_arrival());
+    }
+    (arrivals, cart)
+}
+
+#[test]
+fn at_the_end_of_a_plan_short_of_its_victim_it_arrives_at_a_standoff_within_the_limit() {
+    let cfg = TrackingConfig::default();
+    let ugv = UgvParams::default();
+    // The plan (rear axle) ends at x = 30; the body centre then stands at 30 + wheelbase / 2.
+    let centre_at_end = 30.0 + ugv.wheelbase_m / 2.0;
+    let near = Plan { target: Point2::new(centre_at_end + 3.0, 1.0), ..straight(1, 30.0) };
+    let (arrivals, cart) = follow(&near);
+    assert_eq!(arrivals.len(), 1, "{arrivals:?}");
+    let a = arrivals[0];
+    assert_eq!(a.victim, near.target);
+    assert!(a.standoff_m > cfg.arrival_radius_m && a.standoff_m <= cfg.max_standoff_m, "{a:?}");
+    assert!(cart.speed.abs() < 0.05 && (cart.pose.x - 30.0).abs() < 0.6, "at rest at the end: {:?}", cart.pose);
+    // Beyond the maximum standoff the end of the plan is no arrival: the cart holds there.
+    let far = Plan { target: Point2::new(centre_at_end + cfg.max_standoff_m + 1.0, 0.0), ..straight(1, 30.0) };
+    let (arrivals, cart) = follow(&far);
+    assert!(arrivals.is_empty(), "{arrivals:?}");
+    assert!(cart.speed.abs() < 0.05, "holding at the end");
 }

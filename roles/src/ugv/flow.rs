@@ -67,7 +67,7 @@ impl UgvNode {
             Delivery::Recovery(_) => UgvNode::Recovery,
             Delivery::DriveByWire(_) => UgvNode::DriveByWire,
             Delivery::GridService(_) => UgvNode::GridService,
-            Delivery::VictimReached(_) => UgvNode::Progress,
+            Delivery::VictimReached(_) | Delivery::VictimUnreachable(_) => UgvNode::Progress,
             Delivery::Link(_) => UgvNode::Link,
         }
     }
@@ -82,6 +82,8 @@ pub struct UgvSinks {
     pub outbox: Vec<WireMessage>,
     /// Arrivals tracking reported.
     pub arrivals: Vec<Arrival>,
+    /// Victims given up as unreachable.
+    pub unreachable: Vec<glide_messages::Point2>,
     /// The latest plan.
     pub plan: Option<Plan>,
     /// Plans made.
@@ -111,11 +113,18 @@ pub struct UgvFlow {
 }
 
 impl UgvFlow {
-    /// The flow of vehicle `me` under `cfg`, tasking scout `scout` when there is one.
-    pub fn new(cfg: &UgvConfig, me: VehicleId, boot_epoch: u64, scout: Option<VehicleId>) -> Self {
+    /// The flow of vehicle `me` under `cfg`, tasking scout `scout` when there is one, kept
+    /// inside the fleet's operating `area` when there is one.
+    pub fn new(
+        cfg: &UgvConfig,
+        me: VehicleId,
+        boot_epoch: u64,
+        scout: Option<VehicleId>,
+        area: Option<glide_messages::Area>,
+    ) -> Self {
         Self {
-            wiring: UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery),
-            mapping: MappingNode::new(cfg.mapping.clone(), &cfg.ugv),
+            wiring: UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area.clone()),
+            mapping: MappingNode::new(cfg.mapping.clone(), &cfg.ugv).with_area(area),
             planner: PlannerCore::new(cfg.planner.clone(), &cfg.ugv),
             plan_seq: 0,
             ordering: OrderingNode::new(cfg.ordering.clone(), &cfg.ugv),
@@ -197,6 +206,7 @@ impl Flow for UgvFlow {
             Delivery::DriveByWire(c) => self.sinks.command = Some(c),
             Delivery::GridService(_) => {}
             Delivery::VictimReached(a) => self.sinks.arrivals.push(a),
+            Delivery::VictimUnreachable(v) => self.sinks.unreachable.push(v),
             Delivery::Link(msg) => self.sinks.outbox.push(msg),
         }
     }

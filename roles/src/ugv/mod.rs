@@ -7,24 +7,28 @@
 //! fleet link ──obstacle reports, observed areas──▶ mapping; victim detections ──▶ victim list ──▶ ordering
 //! mapping ──grid──▶ planner, ordering, the host's grid service
 //! ordering ──order──▶ planner (first victim), scout tasking (first and second)
-//! planner ──plan──▶ tracking (rear-axle poses), scout tasking; its status ──▶ recovery
-//! tracking ──command──▶ recovery ──arbitrated command──▶ drive-by-wire
+//! planner ──plan──▶ tracking (rear-axle poses), scout tasking; its status ──▶ recovery;
+//!                   an unreachable target ──▶ ordering (given up), the mission's progress
+//! tracking ──command──▶ recovery ──arbitrated command──▶ area guard ──▶ drive-by-wire
 //!                                 ──blocking area──▶ mapping (held as the vehicle's own evidence)
 //!                                 ──replan──▶ planner
 //! tracking ──arrival──▶ ordering (the victim is done), the mission's progress
 //! ```
 //!
 //! Arbitration is explicit: recovery answers every tracking command, and the actuator gets
-//! recovery's override while it has one, tracking's command otherwise. No command reaches
+//! recovery's override while it has one, tracking's command otherwise; either brakes
+//! instead when it would carry the footprint out of the fleet's operating area. No command reaches
 //! drive-by-wire without passing recovery, so a recovery that is restarting leaves the
 //! actuator without commands and its deadman brakes.
 
+mod area_guard;
 mod clearance;
 mod config;
 mod flow;
 mod victims;
 mod wiring;
 
+pub use area_guard::{keep_inside, stays_inside, AREA_MARGIN_M};
 pub use clearance::{clearance, LOOK_M};
 pub use config::UgvConfig;
 pub use flow::{UgvFlow, UgvNode, UgvSinks};

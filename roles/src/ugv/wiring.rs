@@ -3,8 +3,9 @@
 use glide_mapping::node::{GridUpdate, MappingMsg};
 use glide_mapping::LidarWindow;
 use glide_messages::grid::GridView;
+use glide_messages::local::PlanStatus;
 use glide_messages::local::{ControlCommand, Plan};
-use glide_messages::{Point2, Pose2, WireMessage};
+use glide_messages::{Area, Point2, Pose2, WireMessage};
 use glide_ordering::node::{OrderUpdate, OrderingMsg};
 use glide_params::UgvParams;
 use glide_planner::core::PlannerInput;
@@ -14,6 +15,7 @@ use glide_scout_tasking::node::ScoutTaskingMsg;
 use glide_tracking::node::TrackingMsg;
 use glide_tracking::{Arrival, TrackingConfig};
 
+use super::area_guard::keep_inside;
 use super::clearance::clearance;
 use super::victims::VictimList;
 use crate::Edge;
@@ -76,6 +78,8 @@ pub enum Delivery {
     GridService(GridUpdate),
     /// A victim reached, to the mission's progress.
     VictimReached(Arrival),
+    /// A victim given up as unreachable, to the mission's progress.
+    VictimUnreachable(Point2),
     /// A message for the other vehicles, to the fleet link.
     Link(WireMessage),
 }
@@ -87,29 +91,55 @@ pub fn arbitrate(tracking: ControlCommand, step: &RecoveryStep) -> ControlComman
 }
 
 /// The UGV's wiring: routes every [`UgvOutput`] to the inputs it feeds. It keeps the state
-/// the transformations need (the latest window for the clearance, the victim list), nothing
-/// else.
+/// the transformations need (the latest window for the clearance, the latest pose for the
+/// area guard, the victim list), nothing else.
 #[derive(Debug, Clone)]
 pub struct UgvWiring {
     ugv: UgvParams,
     arrival_radius_m: f64,
+    guard_brake: f64,
     blocked_hold_us: u64,
+    area: Option<Area>,
+    pose: Option<(Pose2, f64)>,
+    guarding: bool,
     grid: Option<GridUpdate>,
     victims: VictimList,
 }
 
 impl UgvWiring {
     /// The wiring for a vehicle of `ugv`'s geometry; victims count as reached within
-    /// tracking's arrival radius, and recovery's blocking area is held for its
-    /// `blocked_hold_s`.
-    pub fn new(ugv: &UgvParams, tracking: &TrackingConfig, recovery: &RecoveryConfig) -> Self {
+    /// tracking's arrival radius, recovery's blocking area is held for its
+    /// `blocked_hold_s`, and a command that would leave the operating `area` brakes with
+    /// tracking's `fault_brake`.
+    pub fn new(ugv: &UgvParams, tracking: &TrackingConfig, recovery: &RecoveryConfig, area: Option<Area>) -> Self {
         Self {
             ugv: ugv.clone(),
             arrival_radius_m: tracking.arrival_radius_m,
+            guard_brake: tracking.fault_brake,
             blocked_hold_us: (recovery.blocked_hold_s * 1e6).round() as u64,
+            area,
+            pose: None,
+            guarding: false,
             grid: None,
             victims: VictimList::default(),
         }
+    }
+
+    /// The actuator's command for `cmd`: itself, or a brake when it would carry the
+    /// vehicle out of the operating area (logged when the guard starts and stops braking).
+    fn guard(&mut self, cmd: ControlCommand) -> ControlCommand {
+        let (Some(area), Some((pose, speed))) = (&self.area, self.pose) else { return cmd };
+        let out = keep_inside(area, &self.ugv, pose, speed, cmd, self.guard_brake);
+        let braking = out != cmd;
+        if braking != self.guarding {
+            self.guarding = braking;
+            if braking {
+                tracing::warn!(x = pose.x, y = pose.y, "braking: the command would leave the operating area");
+            } else {
+                tracing::info!("commands keep inside the operating area again");
+            }
+        }
+        out
     }
 
     /// The victims known so far.
@@ -123,6 +153,7 @@ impl UgvWiring {
         use Edge::{Event, Latest};
         match out {
             UgvOutput::Pose { pose, speed_mps } => {
+                self.pose = Some((pose, speed_mps));
                 let rear = self.ugv.rear_axle_of(pose);
                 deliver(Latest, D::Mapping(MappingMsg::Pose(pose)));
                 deliver(Latest, D::Planner(PlannerInput::Pose(pose)));
@@ -178,6 +209,10 @@ impl UgvWiring {
                 deliver(Latest, D::ScoutTasking(ScoutTaskingMsg::Order(o.first_victim(), o.second_victim())));
             }
             UgvOutput::Plan(plan) => {
+                if plan.status == PlanStatus::Unreachable {
+                    deliver(Event, D::Ordering(OrderingMsg::Unreachable(plan.target)));
+                    deliver(Event, D::VictimUnreachable(plan.target));
+                }
                 deliver(Latest, D::ScoutTasking(ScoutTaskingMsg::Plan(plan.clone())));
                 deliver(Event, D::Recovery(RecoveryMsg::PlanStatus(plan.status)));
                 let mut rear = plan;
@@ -189,11 +224,12 @@ impl UgvWiring {
             UgvOutput::Command(c) => deliver(Event, D::Recovery(RecoveryMsg::Command(c))),
             UgvOutput::Outbound(msg) => deliver(Event, D::Link(msg)),
             UgvOutput::Arrival(a) => {
-                deliver(Event, D::Ordering(OrderingMsg::Arrived { goal: a.goal, max_m: self.arrival_radius_m }));
+                deliver(Event, D::Ordering(OrderingMsg::Arrived { goal: a.victim, max_m: self.arrival_radius_m }));
                 deliver(Event, D::VictimReached(a));
             }
             UgvOutput::Recovery { answered, step } => {
-                deliver(Latest, D::DriveByWire(arbitrate(answered, &step)));
+                let command = self.guard(arbitrate(answered, &step));
+                deliver(Latest, D::DriveByWire(command));
                 if let Some(area) = step.blocked {
                     let footprint = area.corners.to_vec();
                     deliver(Event, D::Mapping(MappingMsg::Blocked { footprint, hold_us: self.blocked_hold_us }));
@@ -208,13 +244,12 @@ impl UgvWiring {
 
 #[cfg(test)]
 mod tests {
-    use glide_messages::local::PlanStatus;
     use glide_recovery::BlockingArea;
 
     use super::*;
 
     fn wiring() -> UgvWiring {
-        UgvWiring::new(&UgvParams::default(), &TrackingConfig::default(), &RecoveryConfig::default())
+        UgvWiring::new(&UgvParams::default(), &TrackingConfig::default(), &RecoveryConfig::default(), None)
     }
 
     fn route(w: &mut UgvWiring, out: UgvOutput) -> Vec<(Edge, Delivery)> {
@@ -249,6 +284,7 @@ mod tests {
             seq: 1,
             stamp_us: 0,
             status: PlanStatus::ReachesGoal,
+            target: Point2::new(10.0, 0.0),
             goal: Point2::new(10.0, 0.0),
             poses: vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(10.0, 0.0, 0.0)],
         };
@@ -257,7 +293,7 @@ mod tests {
             UgvOutput::Plan(plan),
             UgvOutput::Command(drive(2.0)),
             UgvOutput::KnownVictims(vec![Point2::new(5.0, 5.0)]),
-            UgvOutput::Arrival(Arrival { plan_seq: 1, goal: Point2::new(5.0, 5.0), at_s: 3.0 }),
+            UgvOutput::Arrival(Arrival { plan_seq: 1, victim: Point2::new(5.0, 5.0), standoff_m: 1.0, at_s: 3.0 }),
         ];
         for out in outputs {
             let got = route(&mut w, out);
@@ -287,12 +323,50 @@ mod tests {
             seq: 2,
             stamp_us: 0,
             status: PlanStatus::ReachesGoal,
+            target: Point2::new(10.0, 20.0),
             goal: Point2::new(10.0, 20.0),
             poses: vec![pose],
         };
         let got = route(&mut w, UgvOutput::Plan(plan));
         assert!(got.iter().any(|(e, d)| *e == Edge::Event
             && matches!(d, Delivery::Tracking(TrackingMsg::Plan(p)) if p.poses == vec![rear])));
+    }
+
+    #[test]
+    fn a_command_that_would_leave_the_area_brakes_at_the_actuator() {
+        let area = Area::rectangle(Point2::new(0.0, 0.0), Point2::new(60.0, 60.0)).unwrap();
+        let ugv = UgvParams::default();
+        let tracking = TrackingConfig::default();
+        let mut w = UgvWiring::new(&ugv, &tracking, &RecoveryConfig::default(), Some(area));
+        let actuator = |got: Vec<(Edge, Delivery)>| {
+            got.into_iter().find_map(|(_, d)| if let Delivery::DriveByWire(c) = d { Some(c) } else { None }).unwrap()
+        };
+        // The front bumper a metre from the east edge, heading east at 2 m/s (it needs 0.67 m
+        // to stop, plus the guard's margin).
+        let _ = route(
+            &mut w,
+            UgvOutput::Pose { pose: Pose2::new(60.0 - ugv.length_m / 2.0 - 1.0, 30.0, 0.0), speed_mps: 2.0 },
+        );
+        let out = actuator(route(&mut w, UgvOutput::Recovery { answered: drive(2.0), step: RecoveryStep::default() }));
+        assert_eq!((out.target_speed_mps, out.brake), (0.0, tracking.fault_brake));
+        // Heading west, the same command passes.
+        let _ = route(&mut w, UgvOutput::Pose { pose: Pose2::new(55.0, 30.0, std::f64::consts::PI), speed_mps: 2.0 });
+        let out = actuator(route(&mut w, UgvOutput::Recovery { answered: drive(2.0), step: RecoveryStep::default() }));
+        assert_eq!(out, drive(2.0));
+    }
+
+    #[test]
+    fn an_unreachable_target_is_given_up_by_ordering_and_reported() {
+        let mut w = wiring();
+        let victim = Point2::new(30.0, 10.0);
+        let plan =
+            Plan { seq: 4, stamp_us: 0, status: PlanStatus::Unreachable, target: victim, goal: victim, poses: vec![] };
+        let got = route(&mut w, UgvOutput::Plan(plan));
+        assert!(got
+            .iter()
+            .any(|(e, d)| *e == Edge::Event
+                && matches!(d, Delivery::Ordering(OrderingMsg::Unreachable(v)) if *v == victim)));
+        assert!(got.iter().any(|(_, d)| matches!(d, Delivery::VictimUnreachable(v) if *v == victim)));
     }
 
     #[test]
