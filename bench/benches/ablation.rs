@@ -38,6 +38,13 @@ fn main() {
                     "duration_s": round3(c.duration_s),
                     "distance_m": round3(c.distance_m),
                     "failures_timeout_collision_nopath_immobilised_boundary": c.failures,
+                    "success_ci95_pct": c.success_ci95_pct.map(round3),
+                    "paper": c.paper,
+                    "paired_vs_gt": c.paired_vs_gt.map(|p| serde_json::json!({
+                        "worlds": p.worlds,
+                        "distance_ratio": round3(p.distance_ratio),
+                        "duration_ratio": round3(p.duration_ratio),
+                    })),
                 })
             })
             .collect::<Vec<_>>()

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::generator::{generate, Difficulty};
 use crate::mission::{run_mission, Failure, MissionResult, RunOptions};
+use crate::paper::{self, PaperCell};
 use crate::{PerceptionMode, Setting, SimConfig, TruthGrid};
 
 /// The λ values of the table.
@@ -66,6 +67,24 @@ pub struct Cell {
     /// Failures by reason: timeout, collision, no path, immobilised, a mission boundary
     /// broken (left the area, stopped short, a reachable victim given up).
     pub failures: [usize; 5],
+    /// The success rate's Wilson 95 % interval, percent.
+    pub success_ci95_pct: [f64; 2],
+    /// The paper's figures for this cell (Table I).
+    pub paper: Option<PaperCell>,
+    /// Against GT on the same worlds (GLIDE and Local; `None` for GT itself).
+    pub paired_vs_gt: Option<Paired>,
+}
+
+/// A setting against GT on the same worlds, over the worlds where both succeeded: a setting
+/// cannot look short by failing its long detours.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Paired {
+    /// Worlds where both succeeded.
+    pub worlds: usize,
+    /// Mean of the per-world distance ratios (setting / GT).
+    pub distance_ratio: f64,
+    /// Mean of the per-world duration ratios (setting / GT).
+    pub duration_ratio: f64,
 }
 
 /// The whole ablation.
@@ -81,20 +100,6 @@ pub struct Ablation {
     pub cells: Vec<Cell>,
     /// Every trial.
     pub runs: Vec<Trial>,
-}
-
-/// What the paper reports for a cell, as far as DESIGN.md states it (the table's individual
-/// numbers are not reproduced here): `(duration s, distance m, success %)` as text. The
-/// paper's trials took 50–65 s, its ground-truth paths averaged 67–74 m, GLIDE's were
-/// 6–11 m longer than GT's; GLIDE reached 100 % on easy and 90–95 % on hard worlds, Local
-/// 65–75 %.
-pub fn paper_reference(difficulty: Difficulty, setting: Setting) -> (&'static str, &'static str, &'static str) {
-    match (setting, difficulty) {
-        (Setting::Gt, _) => ("50-65", "67-74", "-"),
-        (Setting::Local, _) => ("50-65", "-", "65-75"),
-        (Setting::Glide, Difficulty::Easy) => ("50-65", "GT+6-11", "100"),
-        (Setting::Glide, Difficulty::Hard) => ("50-65", "GT+6-11", "90-95"),
-    }
 }
 
 /// Every (difficulty, λ, setting) in table order.
@@ -197,38 +202,80 @@ fn aggregate(runs: &[Trial], difficulty: Difficulty, lambda: f64, setting: Setti
         duration_s: mean(&|r| r.duration_s),
         distance_m: mean(&|r| r.distance_m),
         failures,
+        success_ci95_pct: paper::wilson_95(ok.len(), these.len()),
+        paper: paper::table1(difficulty, lambda, setting),
+        paired_vs_gt: (setting != Setting::Gt).then(|| paired(runs, difficulty, lambda, setting)).flatten(),
     }
 }
 
+/// `setting` against GT on the worlds (trial indices) of `difficulty` and `lambda` where
+/// both succeeded; `None` when there is none.
+fn paired(runs: &[Trial], difficulty: Difficulty, lambda: f64, setting: Setting) -> Option<Paired> {
+    let success = |s: Setting, index: usize| {
+        runs.iter()
+            .find(|t| {
+                t.difficulty == difficulty && t.index == index && t.result.lambda == lambda && t.result.setting == s
+            })
+            .map(|t| &t.result)
+            .filter(|r| r.success)
+    };
+    let pairs: Vec<(&MissionResult, &MissionResult)> = runs
+        .iter()
+        .filter(|t| t.difficulty == difficulty && t.result.lambda == lambda && t.result.setting == setting)
+        .filter_map(|t| Some((success(setting, t.index)?, success(Setting::Gt, t.index)?)))
+        .collect();
+    if pairs.is_empty() {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    Some(Paired {
+        worlds: pairs.len(),
+        distance_ratio: pairs.iter().map(|(a, g)| a.distance_m / g.distance_m).sum::<f64>() / n,
+        duration_ratio: pairs.iter().map(|(a, g)| a.duration_s / g.duration_s).sum::<f64>() / n,
+    })
+}
+
 impl Ablation {
-    /// The table in the paper's layout, ours beside the paper's.
+    /// The table in the paper's layout, ours beside the paper's cell by cell: each figure
+    /// with the paper's in brackets and the difference, the success rate's 95 % interval,
+    /// and GLIDE's and Local's distance and duration against GT on the same worlds.
     pub fn table(&self) -> String {
         use std::fmt::Write as _;
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "Table I reproduced: {} trials per cell, seed {}, {:?} perception (in brackets: the paper's Table I as DESIGN.md summarises it)",
+            "Table I reproduced: {} trials per cell, seed {}, {:?} perception (in brackets: the paper's Table I, then our difference)",
             self.trials, self.seed, self.perception
         );
         let _ = writeln!(
             s,
-            "{:<6} {:>4}  {:<7} {:>17} {:>17} {:>14}  failures (timeout/collision/no-path/immobilised/boundary)",
-            "world", "λ", "setting", "duration s", "distance m", "success %"
+            "{:<5} {:>3}  {:<6}  {:>20}  {:>22}  {:>34}  {:>19}  failures t/c/n/i/b",
+            "world", "λ", "set", "duration s", "distance m", "success % (95 % interval)", "vs GT: dist, dur"
         );
         for c in &self.cells {
-            let paper = paper_reference(c.difficulty, c.setting);
+            let p = c.paper.unwrap_or(PaperCell { duration_s: f64::NAN, distance_m: f64::NAN, success_pct: f64::NAN });
+            let pair = c.paired_vs_gt.map_or_else(
+                || "-".to_string(),
+                |q| format!("x{:.2}, x{:.2} ({})", q.distance_ratio, q.duration_ratio, q.worlds),
+            );
             let _ = writeln!(
                 s,
-                "{:<6} {:>4.1}  {:<7} {:>7.1} [{:>7}]  {:>7.1} [{:>7}]  {:>6.1} [{:>5}]  {}/{}/{}/{}/{}",
+                "{:<5} {:>3.1}  {:<6}  {:>5.1} [{:>5.1}] {:>+6.1}  {:>6.1} [{:>6.1}] {:>+6.1}  {:>5.1} ({:>5.1}-{:>5.1}) [{:>5.1}] {:>+6.1}  {:>19}  {}/{}/{}/{}/{}",
                 c.difficulty.name(),
                 c.lambda,
                 c.setting.title(),
                 c.duration_s,
-                paper.0,
+                p.duration_s,
+                c.duration_s - p.duration_s,
                 c.distance_m,
-                paper.1,
+                p.distance_m,
+                c.distance_m - p.distance_m,
                 c.success_pct,
-                paper.2,
+                c.success_ci95_pct[0],
+                c.success_ci95_pct[1],
+                p.success_pct,
+                c.success_pct - p.success_pct,
+                pair,
                 c.failures[0],
                 c.failures[1],
                 c.failures[2],

@@ -19,6 +19,7 @@ pub mod fleet_link;
 pub mod generator;
 pub mod geometry;
 pub mod mission;
+pub mod paper;
 pub mod scout;
 pub mod scout_stack;
 pub mod sensors;

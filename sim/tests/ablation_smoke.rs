@@ -1,0 +1,35 @@
+//! A small ablation end to end (4 trials per cell, 48 trials): every cell is there, with the
+//! paper's figures beside ours, the success interval around our rate, and GLIDE and Local
+//! against GT on the same worlds.
+
+use glide_sim::ablation::{run, AblationSpec};
+use glide_sim::{PerceptionMode, Setting, SimConfig};
+
+#[test]
+fn a_48_trial_ablation_carries_the_papers_cells_intervals_and_paired_ratios() {
+    let spec =
+        AblationSpec { trials: 4, seed: 1, jobs: 2, perception: PerceptionMode::Ideal, base: SimConfig::default() };
+    let a = run(&spec, &|_, _| {});
+    assert_eq!((a.runs.len(), a.cells.len()), (48, 12));
+    for c in &a.cells {
+        let p = c.paper.unwrap_or_else(|| panic!("no paper figure for {c:?}"));
+        assert!(p.duration_s > 40.0 && p.distance_m > 60.0 && p.success_pct >= 65.0, "{p:?}");
+        let [lo, hi] = c.success_ci95_pct;
+        assert!(lo <= c.success_pct && c.success_pct <= hi && hi - lo > 10.0, "4 trials: a wide interval, {c:?}");
+        match (c.setting, c.paired_vs_gt) {
+            (Setting::Gt, p) => assert_eq!(p, None),
+            (_, Some(p)) => {
+                assert!(p.worlds >= 1 && p.worlds <= c.successes, "{c:?}");
+                assert!(p.distance_ratio > 0.8 && p.duration_ratio > 0.8, "{p:?}");
+            }
+            (_, None) => assert_eq!(c.successes, 0, "paired whenever both succeeded somewhere: {c:?}"),
+        }
+    }
+    let json = serde_json::to_value(&a).unwrap();
+    let cell = &json["cells"][2];
+    for key in ["paper", "success_ci95_pct", "paired_vs_gt"] {
+        assert!(!cell[key].is_null(), "`{key}` missing from {cell}");
+    }
+    let table = a.table();
+    assert!(table.contains("[ 51.3]") && table.contains("vs GT"), "{table}");
+}
