@@ -236,12 +236,18 @@ mod tests {
 
     #[test]
     fn shipped_uav_files_differ_from_the_defaults_only_where_the_role_needs() {
-        for (file, role, port, offboard) in
-            [("uav-search.toml", Role::UavSearch, 14540, false), ("uav-scout.toml", Role::UavScout, 14541, true)]
+        // Each UAV names its own flight controller's MAV_SYS_ID (and shares it).
+        for (file, role, port, offboard, system) in
+            [("uav-search.toml", Role::UavSearch, 14540, false, 2), ("uav-scout.toml", Role::UavScout, 14541, true, 3)]
         {
             let cfg = shipped(file);
             assert_eq!(cfg.role(), role);
-            let mut expected = AutopilotConfig { connection: format!("udpin:0.0.0.0:{port}"), ..Default::default() };
+            let mut expected = AutopilotConfig {
+                connection: format!("udpin:0.0.0.0:{port}"),
+                system_id: system,
+                target_system_id: system,
+                ..Default::default()
+            };
             expected.offboard.enabled = offboard;
             assert_eq!(cfg.autopilot, expected, "{file}");
             let shm = ShmConfig { prefix: format!("glide/glide/{}", cfg.vehicle.name), ..ShmConfig::default() };

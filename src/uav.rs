@@ -63,7 +63,11 @@ pub(crate) fn children(
     let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?);
     let mut children = Vec::new();
     if hardware == Hardware::Simulated {
-        children.push(glide_sim_live::px4_child(cfg.autopilot.connection.clone(), cfg.fleet.datum, cfg.live.start));
+        // The simulated flight controller answers as the system the config names.
+        let system_id = cfg.autopilot.target_system_id.max(1);
+        let px4 =
+            glide_sim_live::px4_child(cfg.autopilot.connection.clone(), cfg.fleet.datum, cfg.live.start, system_id);
+        children.push(px4);
     }
     children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone()));
     children.push(state_child(handle, board));

@@ -158,3 +158,26 @@ fn a_uavs_signing_key_is_checked_as_run_checks_it() {
     let (code, err) = check_with(Some(&[7u8; 32]), 0o600);
     assert_eq!(code, 0, "a good key: {err}");
 }
+
+#[test]
+fn a_uavs_signing_key_file_is_checked_as_run_would() {
+    use std::os::unix::fs::PermissionsExt;
+    let line = "# key_path = \"/etc/glide/mavlink.key\"  # File holding the key (32 raw bytes or 64 hex digits)";
+    let dir = tempfile::tempdir().unwrap();
+    let key = dir.path().join("mavlink.key");
+    let scout = std::fs::read_to_string(root().join("config/uav-scout.toml")).unwrap();
+    assert!(scout.contains(line), "the shipped scout config names a key path in a comment");
+    let with_key = scout.replace(line, &format!("key_path = \"{}\"", key.display()));
+    std::fs::write(dir.path().join("scout.toml"), with_key).unwrap();
+    std::fs::copy(root().join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
+    let path = dir.path().join("scout.toml");
+    let (code, err) = check(&path);
+    assert!(code == 2 && err.contains("autopilot.signing.key_path"), "missing key: {code} {err}");
+    std::fs::write(&key, [7u8; 32]).unwrap();
+    std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let (code, err) = check(&path);
+    assert!(code == 2 && err.contains("autopilot.signing.key_path"), "mode 644: {code} {err}");
+    std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let (code, err) = check(&path);
+    assert_eq!(code, 0, "a good key: {err}");
+}

@@ -70,12 +70,14 @@ fn ugv_and_both_uavs_run_side_by_side() {
     }
 
     let end = Instant::now() + DEADLINE;
-    for (name, config, log) in &configs {
+    for (name, config, _) in &configs {
         loop {
-            let up = status(config, &run).is_some_and(|s| {
+            let s = status(config, &run);
+            let up = s.as_ref().is_some_and(|s| {
                 s["mode"] == "running" && s["actors"].as_array().unwrap().iter().all(|a| a["state"] == "running")
             });
-            let linked = *name == "ugv" || std::fs::read_to_string(log).unwrap_or_default().contains("autopilot found");
+            // A UAV's status panel shows its (simulated) flight controller connected.
+            let linked = *name == "ugv" || s.as_ref().is_some_and(|s| s["panels"]["autopilot"]["connected"] == true);
             if up && linked {
                 break;
             }
@@ -106,6 +108,12 @@ fn ugv_and_both_uavs_run_side_by_side() {
         let want: Vec<String> =
             std::iter::once(name.to_string()).chain(children.iter().map(|c| format!("{name}/{c}"))).collect();
         assert_eq!(paths, want);
+        if *name != "ugv" {
+            // Each UAV talks to its own flight controller, the one its file names.
+            let panel = &s["panels"]["autopilot"];
+            let id = if *name == "uav-search" { 2 } else { 3 };
+            assert!(panel["system_id"] == id && panel["lock"] == "configured", "{name}: {panel}");
+        }
     }
 
     for c in &guard.0 {

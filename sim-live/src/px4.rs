@@ -38,10 +38,10 @@ fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
 
 /// The simulated PX4 child for the autopilot's `connection` (`udpin:HOST:PORT`), on the
 /// fleet's `datum`, taking off from `start` (`[live] start`: x, y, heading in degrees).
-pub fn px4_child(connection: String, datum: glide_runtime::config::Datum, start: [f64; 3]) -> ChildSpec {
+pub fn px4_child(connection: String, datum: glide_runtime::config::Datum, start: [f64; 3], system_id: u8) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         let bridge = bridge_addr(&connection).map_err(StartError::Factory)?;
-        Ok((Px4SimActor, (bridge, datum, start)))
+        Ok((Px4SimActor, (bridge, datum, start, system_id)))
     })
 }
 
@@ -50,17 +50,18 @@ struct Px4SimActor;
 impl Actor for Px4SimActor {
     type Msg = String;
     type State = JoinHandle<()>;
-    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3]);
+    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3], u8);
 
     async fn pre_start(
         &self,
         myself: ActorRef<String>,
-        (bridge, datum, start): Self::Arguments,
+        (bridge, datum, start, system_id): Self::Arguments,
     ) -> Result<JoinHandle<()>, ActorProcessingErr> {
         let socket = UdpSocket::bind((Ipv4Addr::LOCALHOST, 0)).await?;
         socket.connect(bridge).await?;
         let origin = Vector3::new(start[0], start[1], 0.0);
-        let px4 = SimPx4::new(SimPx4Config { datum, local_origin_enu_m: origin, ..SimPx4Config::default() }, None);
+        let cfg = SimPx4Config { datum, local_origin_enu_m: origin, system_id, ..SimPx4Config::default() };
+        let px4 = SimPx4::new(cfg, None);
         let model = ScoutModel::new(ScoutLimits::default(), [start[0], start[1], 0.0]);
         Ok(tokio::spawn(async move {
             if let Err(e) = serve(socket, px4, model).await {

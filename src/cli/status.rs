@@ -143,7 +143,34 @@ fn table(s: &TreeStatus) -> String {
             let _ = writeln!(out, "  {:?} {}: {}", al.severity, al.key, al.message);
         }
     }
+    for (key, doc) in &s.panels {
+        let _ = writeln!(out, "{key}:");
+        fields(&mut out, "", doc);
+    }
     out
+}
+
+/// A panel's fields, one `  path: value` line each (nested objects as `a.b`; absent
+/// values as `-`).
+fn fields(out: &mut String, prefix: &str, v: &serde_json::Value) {
+    use std::fmt::Write;
+    match v {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                fields(out, &path, v);
+            }
+        }
+        serde_json::Value::Null => {
+            let _ = writeln!(out, "  {prefix}: -");
+        }
+        serde_json::Value::String(text) => {
+            let _ = writeln!(out, "  {prefix}: {text}");
+        }
+        other => {
+            let _ = writeln!(out, "  {prefix}: {other}");
+        }
+    }
 }
 
 /// `name=value` pairs separated by commas (`-` when the actor publishes none).
@@ -197,6 +224,11 @@ mod tests {
                 failed,
             ],
             alarms: vec![],
+            panels: [(
+                "autopilot".to_string(),
+                serde_json::json!({"connected": true, "attitude_deg": {"roll": 1.5}, "battery": null, "mode": "OFFBOARD"}),
+            )]
+            .into(),
         };
         let text = table(&s);
         let lines: Vec<&str> = text.lines().collect();
@@ -216,5 +248,9 @@ mod tests {
         assert_eq!(lines[2].find("legs=12").unwrap(), at);
         assert_eq!(&lines[3][at..at + 2], "- ");
         assert_eq!(lines[5], "alarms: none");
+        assert_eq!(
+            lines[6..],
+            ["autopilot:", "  attitude_deg.roll: 1.5", "  battery: -", "  connected: true", "  mode: OFFBOARD"]
+        );
     }
 }

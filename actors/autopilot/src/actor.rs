@@ -14,7 +14,7 @@ use tokio::task::JoinHandle;
 use glide_messages::wire::ScoutTask;
 use glide_messages::VehicleId;
 use glide_runtime::config::Datum;
-use glide_runtime::supervisor::{AlarmBoard, Severity};
+use glide_runtime::supervisor::{AlarmBoard, PanelBoard, Severity};
 
 use crate::bridge::AutopilotCore;
 use crate::clock::monotonic_us;
@@ -100,6 +100,8 @@ pub struct AutopilotArgs {
     pub handle: AutopilotHandle,
     /// Where the link-lost alarm goes (`autopilot/link-lost`), if anywhere.
     pub alarms: Option<AlarmBoard>,
+    /// Where the vehicle's state goes (the [`PANEL`] panel of `glide status`), if anywhere.
+    pub panels: Option<PanelBoard>,
 }
 
 /// The autopilot actor.
@@ -114,6 +116,8 @@ pub struct AutopilotState {
     reader: JoinHandle<()>,
     ticker: JoinHandle<()>,
     alarms: Option<AlarmBoard>,
+    panels: Option<PanelBoard>,
+    last_panel_us: Option<u64>,
     was_connected: Option<bool>,
 }
 
@@ -124,19 +128,19 @@ impl std::fmt::Debug for AutopilotState {
 }
 
 impl AutopilotState {
-    fn update_alarm(&mut self, connected: bool) {
-        if self.was_connected == Some(connected) {
+    fn update_alarm(&mut self, link: &LinkState) {
+        if self.was_connected == Some(link.connected) {
             return;
         }
-        self.was_connected = Some(connected);
+        self.was_connected = Some(link.connected);
         let Some(alarms) = &self.alarms else { return };
-        if connected {
+        if link.connected {
             alarms.clear(LINK_LOST_ALARM);
         } else {
             alarms.raise(
                 LINK_LOST_ALARM,
                 Severity::Critical,
-                "no autopilot heartbeat: telemetry and setpoints are stale",
+                format!("no autopilot heartbeat: telemetry and setpoints are stale ({})", link.summary()),
             );
         }
     }
@@ -145,8 +149,12 @@ impl AutopilotState {
 /// The alarm raised while no autopilot heartbeat arrives.
 pub const LINK_LOST_ALARM: &str = "autopilot/link-lost";
 
-/// The Info line `glide status` shows with the MAVLink link state, refreshed every tick.
-pub const LINK_STATE_LINE: &str = "autopilot/link";
+/// The panel of `glide status` holding the flight controller's state
+/// ([`crate::VehicleState`]), refreshed every [`PANEL_PERIOD_US`].
+pub const PANEL: &str = "autopilot";
+
+/// How often the panel is refreshed, microseconds.
+pub const PANEL_PERIOD_US: u64 = 500_000;
 
 async fn send_all(conn: &AsyncConnection<MavMessage>, frames: Vec<MAVLinkV2MessageRaw>) {
     for f in frames {
@@ -201,6 +209,8 @@ impl Actor for AutopilotActor {
             reader,
             ticker,
             alarms: args.alarms,
+            panels: args.panels,
+            last_panel_us: None,
             was_connected: None,
         })
     }
@@ -216,9 +226,11 @@ impl Actor for AutopilotActor {
             AutopilotMsg::Frame(raw) => state.handle.with(|c| c.handle_raw(&raw, now)),
             AutopilotMsg::Tick => {
                 let (out, link) = state.handle.with(|c| (c.tick(now), c.link_state(now)));
-                state.update_alarm(link.connected);
-                if let Some(alarms) = &state.alarms {
-                    alarms.raise(LINK_STATE_LINE, Severity::Info, link.summary());
+                state.update_alarm(&link);
+                let due = state.last_panel_us.is_none_or(|t| now.saturating_sub(t) >= PANEL_PERIOD_US);
+                if let (Some(panels), true) = (&state.panels, due) {
+                    state.last_panel_us = Some(now);
+                    panels.publish(PANEL, &state.handle.inspect(|c| c.vehicle_state(now)));
                 }
                 out
             }

@@ -20,9 +20,10 @@ use crate::codec::{self, DropCounts, DropReason, Signer};
 use crate::config::AutopilotConfig;
 use crate::frames;
 use crate::geodesy::FleetDatum;
-use crate::link_state::LinkState;
+use crate::link_state::{ClockMode, LinkState, SystemLock};
 use crate::offboard::{OffboardCommand, OffboardController, OffboardInputs, VehicleStatus};
 use crate::telemetry::{local_sample_from_ned, PositionSample, TelemetryBuffer};
+use crate::vehicle_state::{px4_mode_name, LatestValues, Signing, VehicleState};
 
 /// PX4's main mode number for OFFBOARD (px4_custom_mode.h), in bits 16..24 of custom_mode.
 pub const PX4_MAIN_MODE_OFFBOARD: u32 = 6;
@@ -30,12 +31,16 @@ pub const PX4_MAIN_MODE_OFFBOARD: u32 = 6;
 /// The PX4 failsafe parameters read at start.
 pub const FAILSAFE_PARAMS: [&str; 3] = ["COM_OF_LOSS_T", "COM_OBL_RC_ACT", "COM_OBL_ACT"];
 
-/// Message ids whose rate is requested.
-const STREAMED: [u32; 4] = [31, 33, 32, 132];
+/// Message ids whose rate is requested: ATTITUDE_QUATERNION, GLOBAL_POSITION_INT,
+/// LOCAL_POSITION_NED, DISTANCE_SENSOR, and for the status SYS_STATUS and GPS_RAW_INT.
+const STREAMED: [u32; 6] = [31, 33, 32, 132, 1, 24];
 /// GPS_GLOBAL_ORIGIN, requested once connected.
 const GPS_GLOBAL_ORIGIN_ID: u32 = 49;
-/// Failsafe parameters that do not answer within this are reported unset.
+/// Failsafe parameters not answered this long after the first request are reported as
+/// not answered yet (and asked for again, less and less often).
 const PARAM_DEADLINE_US: u64 = 5_000_000;
+/// Failsafe parameter requests back off up to this interval.
+const PARAM_RETRY_MAX_US: u64 = 30_000_000;
 /// Message intervals are re-requested this often (idempotent; survives a PX4 reboot).
 const INTERVAL_REFRESH_US: u64 = 10_000_000;
 /// TIMESYNC replies slower than this are not used.
@@ -56,7 +61,7 @@ struct Timers {
     timesync: Option<u64>,
     setpoint: Option<u64>,
     intervals: Option<u64>,
-    params: Option<u64>,
+    params_next: Option<u64>,
     params_started: Option<u64>,
 }
 
@@ -70,14 +75,24 @@ pub struct AutopilotCore {
     clock: ClockSync,
     offboard: OffboardController,
     target: Option<(u8, u8)>,
+    lock: Option<SystemLock>,
     last_heartbeat_us: Option<u64>,
+    /// When the link last came up.
+    connected_since_us: Option<u64>,
+    latest: LatestValues,
     status: Option<VehicleStatus>,
     gps_origin_enu_m: Option<Vector3<f64>>,
     params: [Option<ParamValue>; 3],
     params_reported: bool,
+    params_warned: bool,
+    param_requests: u32,
     accepted: u64,
     dropped: DropCounts,
     samples_before_sync: u64,
+    /// When the first telemetry sample came while the clock was not synced.
+    first_unsynced_us: Option<u64>,
+    /// Since when samples are stamped at receive time.
+    receive_time_since_us: Option<u64>,
     sequence: u8,
     timers: Timers,
 }
@@ -95,14 +110,21 @@ impl AutopilotCore {
             clock: ClockSync::new(16, MAX_SYNC_RTT_US),
             offboard,
             target: (cfg.target_system_id != 0).then_some((cfg.target_system_id, cfg.target_component_id)),
+            lock: (cfg.target_system_id != 0).then_some(SystemLock::Configured),
             last_heartbeat_us: None,
+            connected_since_us: None,
+            latest: LatestValues::default(),
             status: None,
             gps_origin_enu_m: None,
             params: [None; 3],
             params_reported: false,
+            params_warned: false,
+            param_requests: 0,
             accepted: 0,
             dropped: DropCounts::default(),
             samples_before_sync: 0,
+            first_unsynced_us: None,
+            receive_time_since_us: None,
             sequence: 0,
             timers: Timers::default(),
             cfg,
@@ -140,6 +162,63 @@ impl AutopilotCore {
         self.offboard.set_task(task, now_us);
     }
 
+    /// How telemetry is stamped now.
+    pub fn clock_mode(&self) -> ClockMode {
+        if self.clock.best().is_some() {
+            ClockMode::Synced
+        } else if self.receive_time_since_us.is_some() {
+            ClockMode::ReceiveTime
+        } else {
+            ClockMode::Waiting
+        }
+    }
+
+    /// The time error of the telemetry's stamps, seconds: half the round trip of the sync
+    /// exchange in use, or `receive_time_error_s` while stamping at receive time; `None`
+    /// while telemetry is held back. Georeferencing widens its bounds by it.
+    pub fn stamp_error_s(&self) -> Option<f64> {
+        match self.clock_mode() {
+            ClockMode::Synced => self.clock.best().map(|b| b.rtt_us as f64 * 0.5e-6),
+            ClockMode::ReceiveTime => Some(self.cfg.receive_time_error_s),
+            ClockMode::Waiting => None,
+        }
+    }
+
+    /// The flight controller's state at `now_us`, for `glide status`.
+    pub fn vehicle_state(&self, now_us: u64) -> VehicleState {
+        let link = self.link_state(now_us);
+        let timeout_us = (self.cfg.heartbeat_timeout_s * 1e6) as u64;
+        let since =
+            if link.connected { self.connected_since_us } else { self.last_heartbeat_us.map(|t| t + timeout_us) };
+        let hb = self.latest.heartbeat.as_ref();
+        let best = self.clock.best();
+        let mut s = VehicleState {
+            connected: link.connected,
+            for_s: since.map(|t| now_us.saturating_sub(t) as f64 * 1e-6),
+            system_id: link.system_id,
+            lock: link.lock,
+            vehicle_type: hb.map(|h| h.0.clone()),
+            armed: hb.map(|h| h.1),
+            flight_mode: hb.map(|h| px4_mode_name(h.2)),
+            offboard: link.offboard_mode,
+            signing: Signing {
+                required: link.signing_required,
+                accepted: link.frames_accepted,
+                rejected: link.frames_dropped.unsigned + link.frames_dropped.bad_signature,
+            },
+            attitude_deg: None,
+            position: None,
+            distance_m: None,
+            battery: None,
+            gnss: None,
+            clock: link.clock,
+            clock_offset_us: best.map(|b| b.offset_us),
+            clock_offset_age_s: best.map(|b| now_us.saturating_sub(b.at_us) as f64 * 1e-6),
+        };
+        self.latest.fill(&mut s);
+        s
+    }
+
     /// The link's health at `now_us`.
     pub fn link_state(&self, now_us: u64) -> LinkState {
         let age = self.last_heartbeat_us.map(|t| now_us.saturating_sub(t) as f64 * 1e-6);
@@ -148,6 +227,9 @@ impl AutopilotCore {
             connected: age.is_some_and(|a| a <= self.cfg.heartbeat_timeout_s),
             heartbeat_age_s: age,
             system_id: self.target.map(|t| t.0),
+            lock: self.lock,
+            clock: self.clock_mode(),
+            stamp_error_s: self.stamp_error_s(),
             clock_offset_us: best.map(|b| b.offset_us),
             clock_rtt_us: best.map(|b| b.rtt_us),
             frames_accepted: self.accepted,
@@ -203,11 +285,21 @@ impl AutopilotCore {
             Some((sys, _)) if u32::from(sys) != h.system_id => Err(DropReason::OtherSystem),
             Some(_) => Ok(()),
             None => {
-                // Lock onto the first autopilot that heartbeats; ignore others until then.
+                // `target_system_id = 0` (allowed by `allow_any_system`): lock onto the first
+                // autopilot heartbeat from the autopilot component; a ground station or a
+                // companion (autopilot INVALID) is never adopted.
                 if let MavMessage::HEARTBEAT(hb) = msg {
-                    if hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID && h.system_id <= 255 {
+                    let autopilot = hb.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID
+                        && hb.mavtype != MavType::MAV_TYPE_GCS
+                        && h.component_id == self.cfg.target_component_id;
+                    if autopilot && (1..=255).contains(&h.system_id) {
                         self.target = Some((h.system_id as u8, h.component_id));
-                        tracing::info!(system_id = h.system_id, component_id = h.component_id, "autopilot found");
+                        self.lock = Some(SystemLock::FirstAutopilotHeard);
+                        tracing::warn!(
+                            system_id = h.system_id,
+                            "locked onto the first autopilot heard (target_system_id = 0): name its MAV_SYS_ID \
+                             in the config so another vehicle's cannot be taken"
+                        );
                         return Ok(());
                     }
                 }
@@ -216,12 +308,36 @@ impl AutopilotCore {
         }
     }
 
-    fn companion_time(&mut self, time_boot_ms: u32) -> Option<u64> {
-        let t = self.clock.to_companion_us(u64::from(time_boot_ms) * 1000);
-        if t.is_none() {
-            self.samples_before_sync += 1;
+    /// The companion time of a sample PX4 stamped `time_boot_ms`, received at `now_us`:
+    /// through the clock offset once synced; while not, held back (`None`) for
+    /// `unsynced_wait_s` from the first such sample, then the receive time.
+    fn companion_time(&mut self, time_boot_ms: u32, now_us: u64) -> Option<u64> {
+        if let Some(t) = self.clock.to_companion_us(u64::from(time_boot_ms) * 1000) {
+            if self.receive_time_since_us.take().is_some() {
+                tracing::info!("autopilot clock synced: telemetry stamped by PX4's clock again, history cleared");
+                self.telemetry.clear();
+            } else if self.first_unsynced_us.take().is_some() {
+                tracing::info!(held_back = self.samples_before_sync, "autopilot clock synced");
+            }
+            return Some(t);
         }
-        t
+        let wait_us = (self.cfg.unsynced_wait_s * 1e6) as u64;
+        let first = *self.first_unsynced_us.get_or_insert_with(|| {
+            tracing::debug!(wait_s = self.cfg.unsynced_wait_s, "telemetry before TIMESYNC answered: held back");
+            now_us
+        });
+        if now_us.saturating_sub(first) < wait_us {
+            self.samples_before_sync += 1;
+            return None;
+        }
+        if self.receive_time_since_us.is_none() {
+            tracing::warn!(
+                error_s = self.cfg.receive_time_error_s,
+                "the autopilot does not answer TIMESYNC: telemetry stamped when received"
+            );
+            self.receive_time_since_us = Some(now_us);
+        }
+        Some(now_us)
     }
 
     fn handle_message(&mut self, header: MavHeader, msg: MavMessage, now_us: u64) -> Option<MavMessage> {
@@ -230,7 +346,16 @@ impl AutopilotCore {
                 if hb.autopilot == MavAutopilot::MAV_AUTOPILOT_INVALID {
                     return None; // a GCS or another companion on the same system
                 }
+                let timeout_us = (self.cfg.heartbeat_timeout_s * 1e6) as u64;
+                if self.last_heartbeat_us.is_none_or(|t| now_us.saturating_sub(t) > timeout_us) {
+                    self.connected_since_us = Some(now_us);
+                    tracing::info!(system_id = header.system_id, "autopilot heartbeat: link up");
+                }
                 self.last_heartbeat_us = Some(now_us);
+                let armed = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+                let kind = format!("{:?}", hb.mavtype);
+                let kind = kind.trim_start_matches("MAV_TYPE_").to_lowercase();
+                self.latest.heartbeat = Some((kind, armed, hb.custom_mode));
                 let custom = hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED);
                 self.status = Some(VehicleStatus {
                     armed: hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
@@ -256,19 +381,21 @@ impl AutopilotCore {
                 }
             }
             MavMessage::ATTITUDE_QUATERNION(a) => {
-                let t = self.companion_time(a.time_boot_ms)?;
+                self.latest.attitude = Some([a.q1, a.q2, a.q3, a.q4]);
+                let t = self.companion_time(a.time_boot_ms, now_us)?;
                 if let Some(q) = frames::attitude_enu_flu([a.q1, a.q2, a.q3, a.q4]) {
                     self.telemetry.push_attitude(t, q);
                 }
             }
             MavMessage::GLOBAL_POSITION_INT(g) => {
-                let t = self.companion_time(g.time_boot_ms)?;
                 let enu_m = self.geodetic_to_enu(g.lat, g.lon, g.alt)?;
+                self.latest.position = Some((g.lat, g.lon, g.relative_alt, [enu_m.x, enu_m.y, enu_m.z]));
+                let t = self.companion_time(g.time_boot_ms, now_us)?;
                 let v_ned = Vector3::new(f64::from(g.vx), f64::from(g.vy), f64::from(g.vz)) * 0.01;
                 self.telemetry.push_global(t, PositionSample { enu_m, velocity_mps: frames::ned_to_enu(v_ned) });
             }
             MavMessage::LOCAL_POSITION_NED(l) => {
-                let t = self.companion_time(l.time_boot_ms)?;
+                let t = self.companion_time(l.time_boot_ms, now_us)?;
                 let p = Vector3::new(f64::from(l.x), f64::from(l.y), f64::from(l.z));
                 let v = Vector3::new(f64::from(l.vx), f64::from(l.vy), f64::from(l.vz));
                 if p.iter().chain(v.iter()).all(|c| c.is_finite()) {
@@ -279,10 +406,13 @@ impl AutopilotCore {
                 let downward = d.orientation == MavSensorOrientation::MAV_SENSOR_ROTATION_PITCH_270;
                 let valid = d.current_distance >= d.min_distance && d.current_distance <= d.max_distance;
                 if downward && valid {
-                    let t = self.companion_time(d.time_boot_ms)?;
+                    self.latest.range_m = Some(f64::from(d.current_distance) * 0.01);
+                    let t = self.companion_time(d.time_boot_ms, now_us)?;
                     self.telemetry.push_range(t, f64::from(d.current_distance) * 0.01);
                 }
             }
+            MavMessage::SYS_STATUS(st) => self.latest.battery = Some((st.voltage_battery, st.battery_remaining)),
+            MavMessage::GPS_RAW_INT(g) => self.latest.gnss = Some((g.fix_type as u8, g.satellites_visible)),
             MavMessage::GPS_GLOBAL_ORIGIN(o) => {
                 self.gps_origin_enu_m = self.geodetic_to_enu(o.latitude, o.longitude, o.altitude);
             }
@@ -374,28 +504,47 @@ impl AutopilotCore {
         out.iter().map(|m| self.encode(m)).collect()
     }
 
+    /// Ask for the failsafe parameters until PX4 has answered COM_OF_LOSS_T and one of the
+    /// two loss actions (a PX4 has one or the other): at once, then backing off (1 s, 2 s,
+    /// 4 s, … up to 30 s). Past 5 s without answers a warning names what is missing; the
+    /// values are reported once they are in.
     fn read_params(&mut self, sys: u8, comp: u8, now_us: u64, out: &mut Vec<MavMessage>) {
         if self.params_reported {
             return;
         }
-        let started = *self.timers.params_started.get_or_insert(now_us);
-        if now_us.saturating_sub(started) >= PARAM_DEADLINE_US || self.params.iter().all(Option::is_some) {
+        let [loss_t, rc_act, act] = self.params;
+        if loss_t.is_some() && (rc_act.is_some() || act.is_some()) {
             self.params_reported = true;
             self.report_params();
             return;
         }
-        if Self::due(&mut self.timers.params, now_us, 1.0) {
-            for (i, name) in FAILSAFE_PARAMS.iter().enumerate() {
-                if self.params[i].is_none() {
-                    out.push(MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
-                        param_index: -1,
-                        target_system: sys,
-                        target_component: comp,
-                        param_id: (*name).into(),
-                    }));
-                }
+        let started = *self.timers.params_started.get_or_insert(now_us);
+        if !self.params_warned && now_us.saturating_sub(started) >= PARAM_DEADLINE_US {
+            self.params_warned = true;
+            let missing: Vec<&str> =
+                FAILSAFE_PARAMS.iter().zip(&self.params).filter(|(_, v)| v.is_none()).map(|(n, _)| *n).collect();
+            tracing::warn!(
+                ?missing,
+                requests = self.param_requests,
+                "PX4 failsafe parameters not answered yet: the offboard-loss behaviour is unknown; still asking"
+            );
+        }
+        if self.timers.params_next.is_some_and(|t| now_us < t) {
+            return;
+        }
+        for (i, name) in FAILSAFE_PARAMS.iter().enumerate() {
+            if self.params[i].is_none() {
+                out.push(MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+                    param_index: -1,
+                    target_system: sys,
+                    target_component: comp,
+                    param_id: (*name).into(),
+                }));
             }
         }
+        let backoff_us = (1_000_000u64 << self.param_requests.min(5)).min(PARAM_RETRY_MAX_US);
+        self.param_requests += 1;
+        self.timers.params_next = Some(now_us + backoff_us);
     }
 
     fn report_params(&self) {
@@ -403,12 +552,10 @@ impl AutopilotCore {
         match loss_t {
             Some(ParamValue::Real(t)) if t > 0.0 => tracing::info!(com_of_loss_t_s = t, "offboard-loss timeout"),
             other => {
-                tracing::warn!(value = ?other, "COM_OF_LOSS_T unset or not positive: PX4's offboard-loss failsafe may not trigger")
+                tracing::warn!(value = ?other, "COM_OF_LOSS_T not positive: PX4's offboard-loss failsafe may not trigger")
             }
         }
-        if rc_act.is_none() && act.is_none() {
-            tracing::warn!("neither COM_OBL_RC_ACT nor COM_OBL_ACT answered: the offboard-loss action is unknown");
-        }
+        tracing::info!(com_obl_rc_act = ?rc_act, com_obl_act = ?act, "offboard-loss action");
     }
 
     fn offboard_step(&mut self, sys: u8, comp: u8, now_us: u64, out: &mut Vec<MavMessage>) {

@@ -18,8 +18,13 @@ pub struct AutopilotConfig {
     pub system_id: u8,
     /// Our MAVLink component id (191 = MAV_COMP_ID_ONBOARD_COMPUTER).
     pub component_id: u8,
-    /// The autopilot's system id; 0 = whichever autopilot heartbeats first.
+    /// The flight controller's system id (PX4's `MAV_SYS_ID`, unique per vehicle in a
+    /// fleet). 0 locks onto the first autopilot heartbeat from component
+    /// `target_component_id` that is not a ground station, and needs `allow_any_system`:
+    /// on a radio network shared by two UAVs it may be the other one's.
     pub target_system_id: u8,
+    /// Allow `target_system_id = 0`.
+    pub allow_any_system: bool,
     /// The autopilot's component id (1 = MAV_COMP_ID_AUTOPILOT1).
     pub target_component_id: u8,
     /// Our HEARTBEAT rate, Hz.
@@ -29,6 +34,13 @@ pub struct AutopilotConfig {
     pub telemetry_rate_hz: f64,
     /// TIMESYNC request rate, Hz.
     pub timesync_rate_hz: f64,
+    /// Telemetry is held back this long, from its first sample, while TIMESYNC has not
+    /// answered; after it, samples are stamped when they are received, with
+    /// `receive_time_error_s` as their time error, seconds.
+    pub unsynced_wait_s: f64,
+    /// The time error of a sample stamped when received: the link's and PX4's latency,
+    /// seconds.
+    pub receive_time_error_s: f64,
     /// The link counts as lost when no autopilot heartbeat came for this long, seconds.
     pub heartbeat_timeout_s: f64,
     /// How much telemetry history to keep for interpolation, seconds.
@@ -51,11 +63,14 @@ impl Default for AutopilotConfig {
             connection: "udpin:0.0.0.0:14540".into(),
             system_id: 1,
             component_id: 191,
-            target_system_id: 0,
+            target_system_id: 1,
+            allow_any_system: false,
             target_component_id: 1,
             heartbeat_rate_hz: 1.0,
             telemetry_rate_hz: 50.0,
             timesync_rate_hz: 2.0,
+            unsynced_wait_s: 5.0,
+            receive_time_error_s: 0.1,
             heartbeat_timeout_s: 3.0,
             history_s: 5.0,
             max_extrapolation_s: 0.1,
@@ -172,6 +187,14 @@ impl Validate for AutopilotConfig {
             "expected udpin:HOST:PORT, udpout:HOST:PORT, tcpout:HOST:PORT or serial:PORT:BAUD",
         );
         v.check("system_id", self.system_id != 0, "0 is the broadcast id");
+        v.check(
+            "target_system_id",
+            self.target_system_id != 0 || self.allow_any_system,
+            "0 locks onto whichever autopilot heartbeats first (on a shared radio, maybe another vehicle's): \
+             give the flight controller's MAV_SYS_ID, or set allow_any_system = true",
+        );
+        v.range("unsynced_wait_s", self.unsynced_wait_s, 0.0, 600.0);
+        v.range("receive_time_error_s", self.receive_time_error_s, 0.0, 10.0);
         v.range("heartbeat_rate_hz", self.heartbeat_rate_hz, 0.2, 10.0);
         v.range("telemetry_rate_hz", self.telemetry_rate_hz, 1.0, 250.0);
         v.range("timesync_rate_hz", self.timesync_rate_hz, 0.1, 20.0);

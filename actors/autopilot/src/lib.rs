@@ -28,12 +28,14 @@ pub mod sim;
 #[cfg(feature = "shell")]
 pub mod supervision;
 pub mod telemetry;
+pub mod vehicle_state;
 
 pub use bridge::AutopilotCore;
 pub use config::{AutopilotConfig, OffboardConfig, SigningSection};
-pub use link_state::LinkState;
+pub use link_state::{ClockMode, LinkState, SystemLock};
 pub use offboard::OffboardPhase;
 pub use telemetry::{TelemetryBuffer, TelemetryError, UavPose};
+pub use vehicle_state::VehicleState;
 
 /// The MAVLink dialect this bridge speaks, re-exported for peers (simulator, tests).
 pub use mavlink::dialects::common as mavlink_common;

@@ -4,6 +4,28 @@ use serde::Serialize;
 
 use crate::codec::DropCounts;
 
+/// How the bridge chose the flight controller it talks to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SystemLock {
+    /// The configured `target_system_id`.
+    Configured,
+    /// `target_system_id = 0`: the first autopilot heartbeat heard.
+    FirstAutopilotHeard,
+}
+
+/// How telemetry samples are stamped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClockMode {
+    /// PX4's boot time mapped through the TIMESYNC offset.
+    Synced,
+    /// TIMESYNC has not answered: samples are held back (`unsynced_wait_s`).
+    Waiting,
+    /// TIMESYNC has not answered for `unsynced_wait_s`: samples are stamped when received.
+    ReceiveTime,
+}
+
 /// A snapshot of the autopilot link.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LinkState {
@@ -13,6 +35,13 @@ pub struct LinkState {
     pub heartbeat_age_s: Option<f64>,
     /// The autopilot's system id, once known.
     pub system_id: Option<u8>,
+    /// Why that system.
+    pub lock: Option<SystemLock>,
+    /// How telemetry is stamped now.
+    pub clock: ClockMode,
+    /// The time error of the telemetry's stamps, seconds (half the sync round trip, or the
+    /// configured receive-time error).
+    pub stamp_error_s: Option<f64>,
     /// PX4 time − companion time, microseconds (TIMESYNC, min-RTT).
     pub clock_offset_us: Option<i64>,
     /// Round trip of the exchange the offset comes from, microseconds.
@@ -39,9 +68,19 @@ impl LinkState {
     pub fn summary(&self) -> String {
         let opt = |v: Option<i64>| v.map_or_else(|| "unknown".to_owned(), |v| v.to_string());
         let d = &self.frames_dropped;
+        let lock = match self.lock {
+            Some(SystemLock::Configured) => " (configured)",
+            Some(SystemLock::FirstAutopilotHeard) => " (first autopilot heard)",
+            None => "",
+        };
+        let clock = match self.clock {
+            ClockMode::Synced => "synced",
+            ClockMode::Waiting => "waiting for TIMESYNC",
+            ClockMode::ReceiveTime => "NO TIMESYNC, receive-time stamps",
+        };
         format!(
-            "{} system {} heartbeat {} clock offset {} us (rtt {} us); accepted {}, dropped: mavlink1 {} unsigned {} \
-             bad-signature {} undecodable {} other-system {}; before clock sync {}",
+            "{} system {}{lock} heartbeat {} clock {clock}, offset {} us (rtt {} us); accepted {}, dropped: \
+             mavlink1 {} unsigned {} bad-signature {} undecodable {} other-system {}; held back before clock sync {}",
             if self.connected { "connected," } else { "NOT connected," },
             self.system_id.map_or_else(|| "unknown".to_owned(), |s| s.to_string()),
             self.heartbeat_age_s.map_or_else(|| "never".to_owned(), |a| format!("{a:.1} s ago")),
@@ -68,6 +107,9 @@ mod tests {
             connected: true,
             heartbeat_age_s: Some(0.42),
             system_id: Some(7),
+            lock: Some(SystemLock::Configured),
+            clock: ClockMode::Synced,
+            stamp_error_s: Some(0.0004),
             clock_offset_us: Some(-1234),
             clock_rtt_us: Some(800),
             frames_accepted: 99,
@@ -81,7 +123,8 @@ mod tests {
         let s = state.summary();
         for part in [
             "connected,",
-            "system 7",
+            "system 7 (configured)",
+            "clock synced",
             "0.4 s ago",
             "offset -1234 us",
             "mavlink1 1",
@@ -93,7 +136,7 @@ mod tests {
         ] {
             assert!(s.contains(part), "`{part}` missing from `{s}`");
         }
-        let lost = LinkState { connected: false, heartbeat_age_s: None, system_id: None, ..state };
+        let lost = LinkState { connected: false, heartbeat_age_s: None, system_id: None, lock: None, ..state };
         assert!(lost.summary().starts_with("NOT connected, system unknown heartbeat never"), "{}", lost.summary());
     }
 }

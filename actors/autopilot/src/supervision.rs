@@ -23,6 +23,7 @@ pub fn child(config: AutopilotConfig, vehicle: VehicleId, handle: AutopilotHandl
                 vehicle,
                 handle: handle.clone(),
                 alarms: Some(ctx.alarms().clone()),
+                panels: Some(ctx.panels().clone()),
             },
         ))
     })

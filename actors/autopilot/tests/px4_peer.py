@@ -12,8 +12,10 @@ Geodetic fixes come from that ENU position by the local tangent-plane formulas w
 radii of curvature (millimetre-exact within a few hundred metres), independent of the
 bridge's own conversion crate. PX4's local NED origin sits at fleet ENU (5, 5, 0).
 
-It answers TIMESYNC, COMMAND_LONG (DO_SET_MODE, ARM) and PARAM_REQUEST_READ, records
-SET_POSITION_TARGET_LOCAL_NED, and at the end prints one JSON line with what it saw.
+It answers TIMESYNC (unless --no-timesync), COMMAND_LONG (DO_SET_MODE, ARM) and
+PARAM_REQUEST_READ, records SET_POSITION_TARGET_LOCAL_NED, and at the end prints one JSON
+line with what it saw. With --decoys, a ground station (system 255) and another vehicle's
+PX4 (system 7) heartbeat on the same link, first and then every second.
 
 stdout: `OFFSET_US <px4 − monotonic, µs>` first, then the JSON summary.
 """
@@ -71,6 +73,8 @@ def main():
     ap.add_argument("--duration", type=float, default=6.0)
     ap.add_argument("--key-hex", default=None)
     ap.add_argument("--datum", default="32.8801,-117.2340,100.0")
+    ap.add_argument("--no-timesync", action="store_true")
+    ap.add_argument("--decoys", action="store_true")
     args = ap.parse_args()
     datum = tuple(float(x) for x in args.datum.split(","))
 
@@ -79,6 +83,20 @@ def main():
     if args.key_hex:
         mav.setup_signing(bytes.fromhex(args.key_hex), sign_outgoing=True)
 
+    decoys = []
+    if args.decoys:
+        for system, component, kind, autopilot in [
+                (255, 190, mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID),
+                (7, 1, mavutil.mavlink.MAV_TYPE_QUADROTOR, mavutil.mavlink.MAV_AUTOPILOT_PX4)]:
+            conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{args.port}", source_system=system,
+                                              source_component=component, dialect="common")
+            decoys.append((conn, kind, autopilot))
+
+    def decoy_heartbeats():
+        for conn, kind, autopilot in decoys:
+            conn.mav.heartbeat_send(kind, autopilot, 0, 0, mavutil.mavlink.MAV_STATE_ACTIVE)
+
+    decoy_heartbeats()
     start_ns = time.monotonic_ns()
     # PX4 "booted" 10 s before the trajectory starts, at an arbitrary instant.
     offset_ns = 10_000_000_000 - start_ns
@@ -95,6 +113,7 @@ def main():
         now = time.monotonic()
         if now >= next_hb:
             next_hb = now + 1.0
+            decoy_heartbeats()
             base = mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
             if armed:
                 base |= mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED
@@ -119,7 +138,7 @@ def main():
             time.sleep(0.001)
             continue
         kind = msg.get_type()
-        if kind == "TIMESYNC" and msg.tc1 == 0:
+        if kind == "TIMESYNC" and msg.tc1 == 0 and not args.no_timesync:
             mav.mav.timesync_send(px4_ns(), msg.ts1)
             timesyncs += 1
         elif kind == "SET_POSITION_TARGET_LOCAL_NED":

@@ -13,6 +13,7 @@ use glide_autopilot::config::{AutopilotConfig, OffboardConfig, SigningSection};
 use glide_messages::wire::ScoutTask;
 use glide_messages::{Meta, Point2, VehicleId};
 use glide_params::Datum;
+use glide_runtime::supervisor::PanelBoard;
 use nalgebra::{UnitQuaternion, Vector3};
 use ractor::Actor;
 
@@ -45,12 +46,18 @@ impl Drop for Peer {
 }
 
 fn spawn_peer(port: u16, duration_s: f64, key_hex: Option<&str>) -> Peer {
+    spawn_peer_with(port, duration_s, key_hex, &[])
+}
+
+/// [`spawn_peer`] with more of the script's options (`--decoys`, `--no-timesync`).
+fn spawn_peer_with(port: u16, duration_s: f64, key_hex: Option<&str>, options: &[&str]) -> Peer {
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/px4_peer.py");
     let mut cmd = Command::new(python());
     cmd.arg(script).arg("--port").arg(port.to_string()).arg("--duration").arg(duration_s.to_string());
     if let Some(k) = key_hex {
         cmd.arg("--key-hex").arg(k);
     }
+    cmd.args(options);
     let mut child = cmd
         .env("MAVLINK20", "1")
         .stdout(Stdio::piped())
@@ -85,10 +92,23 @@ fn config(port: u16) -> AutopilotConfig {
 }
 
 async fn start(cfg: AutopilotConfig) -> (ractor::ActorRef<AutopilotMsg>, AutopilotHandle) {
-    let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
-    let args = AutopilotArgs { config: cfg, vehicle: VehicleId(3), handle: handle.clone(), alarms: None };
-    let (actor, _) = Actor::spawn(None, AutopilotActor, args).await.unwrap();
+    let (actor, handle, _) = start_with_panels(cfg).await;
     (actor, handle)
+}
+
+/// [`start`], with the panel board the actor publishes the vehicle's state on.
+async fn start_with_panels(cfg: AutopilotConfig) -> (ractor::ActorRef<AutopilotMsg>, AutopilotHandle, PanelBoard) {
+    let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
+    let panels = PanelBoard::new();
+    let args = AutopilotArgs {
+        config: cfg,
+        vehicle: VehicleId(3),
+        handle: handle.clone(),
+        alarms: None,
+        panels: Some(panels.clone()),
+    };
+    let (actor, _) = Actor::spawn(None, AutopilotActor, args).await.unwrap();
+    (actor, handle, panels)
 }
 
 async fn wait_for(what: &str, mut ok: impl FnMut() -> bool) {
@@ -142,6 +162,81 @@ async fn telemetry_clock_and_position_match_the_peer() {
     // Range 15 m along a beam tilted by roll and pitch.
     assert!(pose.height_from_range);
     assert!((pose.height_above_ground_m - 15.0 * roll.cos() * pitch.cos()).abs() < 0.05, "{pose:?}");
+    actor.stop(None);
+    drop(peer);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_status_panel_carries_what_the_peer_sent() {
+    let port = free_udp_port();
+    let (actor, _handle, panels) = start_with_panels(config(port)).await;
+    let peer = spawn_peer(port, 5.0, None);
+    let panel = || panels.snapshot().get(glide_autopilot::actor::PANEL).cloned().unwrap_or_default();
+    wait_for("a panel with clock sync, attitude, position and range", || {
+        let p = panel();
+        p["clock"] == "synced"
+            && p["attitude_deg"].is_object()
+            && p["position"].is_object()
+            && p["distance_m"].is_number()
+    })
+    .await;
+    let p = panel();
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    assert_eq!((&p["connected"], &p["system_id"], &p["lock"]), (&true.into(), &1.into(), &"configured".into()), "{p}");
+    assert_eq!(
+        (&p["vehicle_type"], &p["flight_mode"], &p["armed"]),
+        (&"quadrotor".into(), &"POSCTL".into(), &false.into())
+    );
+    // The peer's constant roll 0.1 rad and pitch 0.05 rad, its 15 m height and range.
+    assert!((f(&p["attitude_deg"]["roll"]) - 0.1f64.to_degrees()).abs() < 0.01, "{p}");
+    assert!((f(&p["attitude_deg"]["pitch"]) - 0.05f64.to_degrees()).abs() < 0.01, "{p}");
+    assert!((f(&p["position"]["relative_altitude_m"]) - 15.0).abs() < 0.002, "{p}");
+    assert!((f(&p["distance_m"]) - 15.0).abs() < 0.01, "{p}");
+    // On the peer's track: east = 10 + 2 t, north = -5 + t, up 15 (1e-7° is about 1 cm).
+    let enu: Vec<f64> = p["position"]["enu_m"].as_array().unwrap().iter().map(f).collect();
+    assert!((enu[1] + 5.0 - (enu[0] - 10.0) / 2.0).abs() < 0.05 && (enu[2] - 15.0).abs() < 0.05, "{enu:?}");
+    assert!((f(&p["clock_offset_us"]) - peer.offset_us as f64).abs() < 5_000.0, "{p}");
+    assert!(f(&p["clock_offset_age_s"]) < 5.0 && p["signing"]["rejected"] == 0, "{p}");
+    actor.stop(None);
+    drop(peer);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_a_ground_station_and_another_px4_heard_first_it_locks_onto_its_own() {
+    let port = free_udp_port();
+    let (actor, handle) = start(AutopilotConfig { target_system_id: 1, ..config(port) }).await;
+    let peer = spawn_peer_with(port, 4.0, None, &["--decoys"]);
+    wait_for("its own PX4 and the decoys' heartbeats", || {
+        let l = handle.link_state();
+        l.connected && l.frames_dropped.other_system >= 4
+    })
+    .await;
+    let link = handle.link_state();
+    assert_eq!((link.system_id, link.lock), (Some(1), Some(glide_autopilot::SystemLock::Configured)), "{link:?}");
+    assert!(link.summary().contains("system 1 (configured)"), "{}", link.summary());
+    actor.stop(None);
+    drop(peer);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_peer_that_never_answers_timesync_gives_receive_time_telemetry_after_the_wait() {
+    let port = free_udp_port();
+    let (actor, handle) = start(AutopilotConfig { unsynced_wait_s: 1.0, ..config(port) }).await;
+    let peer = spawn_peer_with(port, 6.0, None, &["--no-timesync"]);
+    wait_for("receive-time telemetry", || {
+        handle.link_state().clock == glide_autopilot::ClockMode::ReceiveTime
+            && handle.pose_at(monotonic_us().saturating_sub(300_000)).is_ok()
+    })
+    .await;
+    let link = handle.link_state();
+    assert!(link.samples_before_sync > 0 && link.clock_offset_us.is_none(), "{link:?}");
+    assert_eq!(link.stamp_error_s, Some(AutopilotConfig::default().receive_time_error_s));
+    // Stamped when received: behind the truth by the link's latency only (loopback).
+    let t = monotonic_us() - 300_000;
+    let pose = handle.pose_at(t).unwrap();
+    let px4_s = (t as i64 + peer.offset_us) as f64 * 1e-6 - 10.0;
+    let want = expected_position(px4_s);
+    assert!((pose.position_enu_m - want).norm() < 0.5, "position {:?} vs {want:?}", pose.position_enu_m);
     actor.stop(None);
     drop(peer);
 }

@@ -84,6 +84,11 @@ impl ChildContext {
         self.tree.alarms()
     }
 
+    /// The tree's panel board (structured state for `glide status`).
+    pub fn panels(&self) -> &super::PanelBoard {
+        self.tree.panels()
+    }
+
     /// Read-only view of the tree (health for the heartbeat).
     pub fn tree(&self) -> &TreeView {
         &self.tree

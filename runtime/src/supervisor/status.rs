@@ -140,15 +140,20 @@ impl AlarmBoard {
         self.inner.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// Raise (or update) the alarm `key`. Logged when it is new or its severity changed;
-    /// an update of the message alone (a status line refreshed every second) is silent.
+    /// Raise (or update) the alarm `key`. Logged when it is new or its severity changed (an
+    /// info condition at INFO, anything worse at WARN); an update of the message alone (a
+    /// status line refreshed every second) is silent.
     pub fn raise(&self, key: impl Into<String>, severity: Severity, message: impl Into<String>) {
         let key = key.into();
         let alarm =
             Alarm { key: key.clone(), severity, message: message.into(), since_unix_us: unix_us(SystemTime::now()) };
         let previous = self.lock().insert(key, alarm.clone());
         if previous.is_none_or(|p| p.severity != alarm.severity) {
-            tracing::warn!(alarm = %alarm.key, severity = ?alarm.severity, message = %alarm.message, "alarm raised");
+            if alarm.severity == Severity::Info {
+                tracing::info!(alarm = %alarm.key, message = %alarm.message, "condition raised");
+            } else {
+                tracing::warn!(alarm = %alarm.key, severity = ?alarm.severity, message = %alarm.message, "alarm raised");
+            }
         }
     }
 
@@ -178,6 +183,9 @@ pub struct TreeStatus {
     pub actors: Vec<ActorStatus>,
     /// Raised alarms.
     pub alarms: Vec<Alarm>,
+    /// The structured state actors publish ([`super::PanelBoard`]), by key.
+    #[serde(default)]
+    pub panels: BTreeMap<String, serde_json::Value>,
 }
 
 #[cfg(test)]

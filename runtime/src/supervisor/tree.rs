@@ -18,7 +18,7 @@ use super::restart::RestartType;
 use super::safe_state::{OperatorReset, SafeState};
 use super::spec::{ChildSpec, SupervisorSpec};
 use super::status::{AlarmBoard, ChildState, TreeStatus};
-use super::Hardware;
+use super::{Hardware, PanelBoard};
 
 /// What the tree as a whole is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -103,6 +103,7 @@ struct ViewInner {
     name: String,
     registry: Registry,
     alarms: AlarmBoard,
+    panels: PanelBoard,
     hardware: Hardware,
     mode: AtomicU8,
     events: broadcast::Sender<TreeEvent>,
@@ -134,6 +135,11 @@ impl TreeView {
     /// The alarm board.
     pub fn alarms(&self) -> &AlarmBoard {
         &self.inner.alarms
+    }
+
+    /// The panel board.
+    pub fn panels(&self) -> &PanelBoard {
+        &self.inner.panels
     }
 
     /// Real or simulated hardware.
@@ -177,6 +183,7 @@ impl TreeView {
             mode: self.mode().as_str().to_string(),
             actors: self.inner.registry.status(),
             alarms: self.inner.alarms.snapshot(),
+            panels: self.inner.panels.snapshot(),
         }
     }
 }
@@ -308,6 +315,7 @@ impl SupervisionTree {
                 name: name.to_string(),
                 registry,
                 alarms: AlarmBoard::new(),
+                panels: PanelBoard::new(),
                 hardware,
                 mode: AtomicU8::new(TreeMode::Idle as u8),
                 events: broadcast::channel(4096).0,
@@ -329,6 +337,11 @@ impl SupervisionTree {
     /// The tree's alarm board.
     pub fn alarms(&self) -> &AlarmBoard {
         self.view.alarms()
+    }
+
+    /// The tree's panel board.
+    pub fn panels(&self) -> &PanelBoard {
+        self.view.panels()
     }
 
     /// Receive every event from now on (subscribe before `start` to see the first starts).
