@@ -83,8 +83,8 @@ fn glide_ablation_writes_its_table_csv_and_json() {
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("GT Map") && stdout.contains("Local") && stdout.contains("GLIDE"), "{stdout}");
     let csv = std::fs::read_to_string(dir.path().join("ablation.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 12, "a header and 2 x 2 x 3 trials");
+    assert_eq!(csv.lines().count(), 1 + 16, "a header and 2 x 2 x 4 trials");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(Path::new(dir.path()).join("ablation.json")).unwrap()).unwrap();
-    assert_eq!(json["cells"].as_array().unwrap().len(), 12);
+    assert_eq!(json["cells"].as_array().unwrap().len(), 16);
 }

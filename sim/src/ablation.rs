@@ -1,5 +1,6 @@
 //! The paper's Table I: difficulty (easy, hard) x λ (1.0, 2.5) x setting (GT map, Local,
-//! GLIDE) x trials, on generated worlds, over all cores.
+//! GLIDE, and the window-only Local for comparison) x trials, on generated worlds, over all
+//! cores.
 //!
 //! Trial `k` of a difficulty uses the world `generate(difficulty, seed + k)` in every
 //! setting and for both λ (paired comparison, as in the paper), and the trial's seed for the

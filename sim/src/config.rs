@@ -14,11 +14,16 @@ pub enum Setting {
     Local,
     /// LiDAR plus the terrain scout's map; 300 x 300 planning window.
     Glide,
+    /// Onboard LiDAR only, planned inside the LiDAR's own window (20 x 20 cells at 0.5 m):
+    /// what lies behind the window is not planned around. Not one of the paper's columns:
+    /// a reading of "Local" the paper's figures rule out, kept for comparison.
+    #[serde(rename = "local-window")]
+    LocalWindow,
 }
 
 impl Setting {
-    /// All three, in the paper's column order.
-    pub const ALL: [Setting; 3] = [Setting::Gt, Setting::Local, Setting::Glide];
+    /// The paper's three, in its column order, then the window-only variant.
+    pub const ALL: [Setting; 4] = [Setting::Gt, Setting::Local, Setting::Glide, Setting::LocalWindow];
 
     /// Lower-case name.
     pub fn name(self) -> &'static str {
@@ -26,6 +31,7 @@ impl Setting {
             Setting::Gt => "gt",
             Setting::Local => "local",
             Setting::Glide => "glide",
+            Setting::LocalWindow => "local-window",
         }
     }
 
@@ -35,6 +41,7 @@ impl Setting {
             Setting::Gt => "GT Map",
             Setting::Local => "Local",
             Setting::Glide => "GLIDE",
+            Setting::LocalWindow => "Local-W",
         }
     }
 }
@@ -45,7 +52,7 @@ impl std::str::FromStr for Setting {
         Setting::ALL
             .into_iter()
             .find(|x| x.name() == s)
-            .ok_or_else(|| format!("unknown setting `{s}` (gt, local, glide)"))
+            .ok_or_else(|| format!("unknown setting `{s}` (gt, local, glide, local-window)"))
     }
 }
 

@@ -275,6 +275,12 @@ impl<'w> Mission<'w> {
         // unknown as free, as for GLIDE.
         let mut cores = file.cores.clone();
         cores.planner.lambda = cfg.lambda;
+        if cfg.setting == Setting::LocalWindow {
+            // The planning window is the LiDAR's own.
+            let cells = (cfg.lidar_window_m / cores.mapping.resolution_m).round().max(1.0) as u32;
+            cores.mapping.window_width_cells = cells;
+            cores.mapping.window_height_cells = cells;
+        }
         let scout_id = file.scout_id().filter(|_| cfg.setting == Setting::Glide);
         let mut flow = UgvFlow::new(&cores, me, 1, scout_id, Some(world.area.clone()));
         if cfg.setting == Setting::Gt {

@@ -18,7 +18,7 @@ pub struct PaperCell {
 }
 
 /// The paper's Table I (simulation) for a difficulty, λ (1.0 or 2.5) and setting; `None`
-/// for a λ the paper did not run.
+/// for a λ or a setting the paper did not run.
 pub fn table1(difficulty: Difficulty, lambda: f64, setting: Setting) -> Option<PaperCell> {
     let cell = |duration_s, distance_m, success_pct| Some(PaperCell { duration_s, distance_m, success_pct });
     let l = if lambda == 1.0 {
@@ -29,6 +29,7 @@ pub fn table1(difficulty: Difficulty, lambda: f64, setting: Setting) -> Option<P
         return None;
     };
     match (difficulty, l, setting) {
+        (_, _, Setting::LocalWindow) => None,
         (Difficulty::Easy, 1, Setting::Gt) => cell(50.08, 66.89, 100.0),
         (Difficulty::Easy, 1, Setting::Local) => cell(59.25, 92.10, 70.0),
         (Difficulty::Easy, 1, Setting::Glide) => cell(51.28, 74.55, 100.0),
@@ -64,7 +65,7 @@ mod tests {
     fn every_cell_of_the_table_is_there_and_wilson_matches_a_worked_example() {
         for d in Difficulty::ALL {
             for l in [1.0, 2.5] {
-                for s in Setting::ALL {
+                for s in [Setting::Gt, Setting::Local, Setting::Glide] {
                     assert!(table1(d, l, s).is_some(), "{d:?} {l} {s:?}");
                 }
             }

@@ -1,19 +1,22 @@
-//! A small ablation end to end (4 trials per cell, 48 trials): every cell is there, with the
-//! paper's figures beside ours, the success interval around our rate, and GLIDE and Local
-//! against GT on the same worlds.
+//! A small ablation end to end (4 trials per cell of the paper's 12, 64 with the
+//! window-only Local): every cell is there, with the paper's figures beside ours, the success
+//! interval around our rate, and the other settings against GT on the same worlds.
 
 use glide_sim::ablation::{run, AblationSpec};
 use glide_sim::{PerceptionMode, Setting, SimConfig};
 
 #[test]
-fn a_48_trial_ablation_carries_the_papers_cells_intervals_and_paired_ratios() {
+fn a_small_ablation_carries_the_papers_cells_intervals_and_paired_ratios() {
     let spec =
         AblationSpec { trials: 4, seed: 1, jobs: 2, perception: PerceptionMode::Ideal, base: SimConfig::default() };
     let a = run(&spec, &|_, _| {});
-    assert_eq!((a.runs.len(), a.cells.len()), (48, 12));
+    assert_eq!((a.runs.len(), a.cells.len()), (64, 16));
     for c in &a.cells {
-        let p = c.paper.unwrap_or_else(|| panic!("no paper figure for {c:?}"));
-        assert!(p.duration_s > 40.0 && p.distance_m > 60.0 && p.success_pct >= 65.0, "{p:?}");
+        match (c.setting, c.paper) {
+            (Setting::LocalWindow, p) => assert_eq!(p, None, "not one of the paper's columns"),
+            (_, Some(p)) => assert!(p.duration_s > 40.0 && p.distance_m > 60.0 && p.success_pct >= 65.0, "{p:?}"),
+            (_, None) => panic!("no paper figure for {c:?}"),
+        }
         let [lo, hi] = c.success_ci95_pct;
         assert!(lo <= c.success_pct && c.success_pct <= hi && hi - lo > 10.0, "4 trials: a wide interval, {c:?}");
         match (c.setting, c.paired_vs_gt) {
