@@ -40,6 +40,7 @@ fn main() {
                     "failures_timeout_collision_nopath_immobilised_boundary": c.failures,
                     "success_ci95_pct": c.success_ci95_pct.map(round3),
                     "paper": c.paper,
+                    "time_use_s": c.time_use_s,
                     "paired_vs_gt": c.paired_vs_gt.map(|p| serde_json::json!({
                         "worlds": p.worlds,
                         "distance_ratio": round3(p.distance_ratio),

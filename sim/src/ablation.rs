@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::generator::{generate, Difficulty};
 use crate::mission::{run_mission, Failure, MissionResult, RunOptions};
 use crate::paper::{self, PaperCell};
+use crate::time_use::TimeUse;
 use crate::{PerceptionMode, Setting, SimConfig, TruthGrid};
 
 /// The λ values of the table.
@@ -74,6 +75,8 @@ pub struct Cell {
     pub paper: Option<PaperCell>,
     /// Against GT on the same worlds (GLIDE and Local; `None` for GT itself).
     pub paired_vs_gt: Option<Paired>,
+    /// Where the cell's time went, summed over its trials, seconds.
+    pub time_use_s: TimeUse,
 }
 
 /// A setting against GT on the same worlds, over the worlds where both succeeded: a setting
@@ -206,6 +209,7 @@ fn aggregate(runs: &[Trial], difficulty: Difficulty, lambda: f64, setting: Setti
         success_ci95_pct: paper::wilson_95(ok.len(), these.len()),
         paper: paper::table1(difficulty, lambda, setting),
         paired_vs_gt: (setting != Setting::Gt).then(|| paired(runs, difficulty, lambda, setting)).flatten(),
+        time_use_s: these.iter().fold(TimeUse::default(), |t, r| t.plus(&r.time_use)),
     }
 }
 

@@ -24,6 +24,7 @@ pub mod scout;
 pub mod scout_stack;
 pub mod sensors;
 pub mod svg;
+pub mod time_use;
 pub mod truth;
 pub mod vehicle;
 pub mod vehicle_file;

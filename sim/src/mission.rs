@@ -34,6 +34,7 @@ use crate::fleet_link::{FleetHub, FleetLink, Inbox};
 use crate::geometry::Aabb;
 use crate::scout_stack::ScoutStack;
 use crate::sensors::lidar_window;
+use crate::time_use::TimeUse;
 use crate::{Setting, SimConfig, TruthGrid, World};
 
 /// A plan that stays `NoPath` this long ends the trial as [`Failure::NoPath`], seconds.
@@ -137,6 +138,8 @@ pub struct MissionResult {
     pub gated_frames: u64,
     /// FNV-1a hash of every ground-vehicle pose and scout position, bit for bit.
     pub trajectory_hash: u64,
+    /// Where the time went until the last victim was accounted for (or the trial ended).
+    pub time_use: TimeUse,
 }
 
 /// What a run keeps besides its result, for pictures and logs.
@@ -410,6 +413,7 @@ impl<'w> Mission<'w> {
         let (mut standoffs, mut unreachable) = (0usize, 0usize);
         let mut finished_us = None;
         let mut finished_odometer_m = None;
+        let mut time_use = TimeUse::default();
         let mut progress_mark: Option<(u64, Point2)> = None;
         let limit_us = (self.limit_s * 1e6) as u64;
         self.exec.inject(source::START, UgvOutput::KnownVictims(self.world.victims.clone()));
@@ -464,6 +468,16 @@ impl<'w> Mission<'w> {
             // arbitrated command.
             let command = self.exec.flow().sinks.command;
             self.drive.step(now_us, dbw_us as f64 * 1e-6, command, true);
+            if finished_us.is_none() {
+                let flow = self.exec.flow();
+                time_use.add(
+                    dbw_us as f64 * 1e-6,
+                    flow.recovery.recovering(),
+                    flow.sinks.plan.as_ref().map(|p| p.status),
+                    self.drive.vehicle.speed_mps,
+                    flow.tracking_speed_limit(),
+                );
+            }
             next.dbw += dbw_us;
             steps += 1;
             let now_us = next.dbw;
@@ -557,6 +571,7 @@ impl<'w> Mission<'w> {
             obstacle_reports,
             gated_frames: gated,
             trajectory_hash: self.hash.0,
+            time_use,
         };
         if self.opts.trace {
             self.trace.end = self.drive.vehicle.pose.position();

@@ -28,9 +28,16 @@ fn a_small_ablation_carries_the_papers_cells_intervals_and_paired_ratios() {
             (_, None) => assert_eq!(c.successes, 0, "paired whenever both succeeded somewhere: {c:?}"),
         }
     }
+    for t in &a.runs {
+        let r = &t.result;
+        // Counted per vehicle-model step until the end: within a step of the duration.
+        assert!((r.time_use.total_s() - r.duration_s).abs() < 0.05, "{:?} vs {} s", r.time_use, r.duration_s);
+    }
+    let gt = &a.cells[0];
+    assert!(gt.time_use_s.cruise_s > 0.0 && gt.time_use_s.total_s() > 4.0 * 40.0, "{:?}", gt.time_use_s);
     let json = serde_json::to_value(&a).unwrap();
     let cell = &json["cells"][2];
-    for key in ["paper", "success_ci95_pct", "paired_vs_gt"] {
+    for key in ["paper", "success_ci95_pct", "paired_vs_gt", "time_use_s"] {
         assert!(!cell[key].is_null(), "`{key}` missing from {cell}");
     }
     let table = a.table();

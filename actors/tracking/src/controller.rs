@@ -23,6 +23,22 @@ pub struct Arrival {
     pub at_s: f64,
 }
 
+/// What set the speed of the last command (for accounting where a mission's time goes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum SpeedLimit {
+    /// Not tracking: stopped and holding (no plan, arrived, off the path, a fault).
+    #[default]
+    Holding,
+    /// The cruise speed.
+    Cruise,
+    /// The lateral-acceleration cap for the curvature ahead.
+    Curvature,
+    /// The deceleration toward the plan's end.
+    GoalApproach,
+    /// The cap that lets the steering's slew keep up.
+    Steering,
+}
+
 /// Why the controller is not tracking, when it is not.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Hold {
@@ -45,6 +61,7 @@ pub struct TrackingController {
     pending_arrival: Option<Arrival>,
     last_time_s: Option<f64>,
     last: ControlCommand,
+    limit: SpeedLimit,
 }
 
 impl TrackingController {
@@ -66,6 +83,7 @@ impl TrackingController {
             pending_arrival: None,
             last_time_s: None,
             last: ControlCommand::stop(0, 0.0),
+            limit: SpeedLimit::Holding,
         }
     }
 
@@ -99,6 +117,7 @@ impl TrackingController {
             return self.last;
         }
         self.last_time_s = Some(now_s);
+        self.limit = SpeedLimit::Holding;
         let command = match self.track(now_s, pose, speed_mps, plan, dt) {
             Ok((angle, target, brake)) => ControlCommand {
                 stamp_us: stamp_us(now_s),
@@ -120,6 +139,11 @@ impl TrackingController {
     /// The last command made.
     pub fn last_command(&self) -> ControlCommand {
         self.last
+    }
+
+    /// What set the last command's speed.
+    pub fn speed_limit(&self) -> SpeedLimit {
+        self.limit
     }
 
     fn track(
@@ -189,6 +213,14 @@ impl TrackingController {
         let end_cap = (2.0 * cfg.goal_decel_mps2 * at.remaining_m.max(0.0)).sqrt();
         let steer_cap = self.steering_cap(desired_angle, angle);
         let desired = cfg.cruise_speed_mps.min(curve_cap).min(end_cap).min(steer_cap);
+        self.limit = [
+            (curve_cap, SpeedLimit::Curvature),
+            (end_cap, SpeedLimit::GoalApproach),
+            (steer_cap, SpeedLimit::Steering),
+        ]
+        .into_iter()
+        .find(|(cap, _)| *cap == desired)
+        .map_or(SpeedLimit::Cruise, |(_, limit)| limit);
         let sc = self.speed.step(cfg, desired, speed_mps, dt, self.ugv.max_speed_mps, self.ugv.max_accel_mps2);
         Ok((angle, sc.target_mps, sc.brake))
     }

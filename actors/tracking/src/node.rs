@@ -71,6 +71,11 @@ impl TrackingNode {
     pub fn period_us(&self) -> u64 {
         self.period_us
     }
+
+    /// What set the speed of the last command.
+    pub fn speed_limit(&self) -> crate::controller::SpeedLimit {
+        self.controller.speed_limit()
+    }
 }
 
 /// `1 / rate_hz` in microseconds, rounded, at least 1 (a non-finite or non-positive rate

@@ -135,6 +135,11 @@ impl UgvFlow {
         }
     }
 
+    /// What set the speed of tracking's last command.
+    pub fn tracking_speed_limit(&self) -> glide_tracking::SpeedLimit {
+        self.tracking.speed_limit()
+    }
+
     /// Tracking's tick period, microseconds.
     pub fn tracking_period_us(&self) -> u64 {
         self.tracking.period_us()
