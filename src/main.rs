@@ -59,6 +59,8 @@ enum Command {
     Sim(cli::sim::Args),
     /// Reproduce the paper's Table I on generated worlds, over all cores.
     Ablation(cli::ablation::Args),
+    /// Run the detector on one image: print the detections or draw them.
+    Detect(cli::detect::Args),
     /// Host one process-isolated actor for its supervisor (started by `glide run`).
     #[command(name = "__isolated-child", hide = true)]
     IsolatedChild(cli::isolated_child::Args),
@@ -97,6 +99,7 @@ fn main() -> ExitCode {
         Command::Reset(args) => cli::reset::main(args),
         Command::Sim(args) => cli::sim::main(args),
         Command::Ablation(args) => cli::ablation::main(args),
+        Command::Detect(args) => cli::detect::main(args),
         Command::IsolatedChild(args) => cli::isolated_child::main(args),
     }
 }

@@ -28,8 +28,7 @@ fn sans_serif(fonts: &usvg::fontdb::Database) -> Option<String> {
         .map(str::to_owned)
 }
 
-/// Rasterise `svg` at `scale` (1.0: one pixel per SVG unit) into PNG bytes.
-pub(crate) fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, PngError> {
+fn options() -> usvg::Options<'static> {
     let mut options = usvg::Options::default();
     let fonts = options.fontdb_mut();
     fonts.load_system_fonts();
@@ -37,12 +36,28 @@ pub(crate) fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, PngError> {
         Some(family) => fonts.set_sans_serif_family(family),
         None => tracing::warn!("no system font: the PNG picture has no labels (the SVG has them)"),
     }
-    let tree = usvg::Tree::from_str(svg, &options)?;
+    options
+}
+
+/// Rasterise `svg` at `scale` (1.0: one pixel per SVG unit) into PNG bytes.
+pub(crate) fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, PngError> {
+    let tree = usvg::Tree::from_str(svg, &options())?;
     let size = tree.size().to_int_size().scale_by(scale).ok_or(PngError::Empty(0, 0))?;
     let mut pixmap =
         tiny_skia::Pixmap::new(size.width(), size.height()).ok_or(PngError::Empty(size.width(), size.height()))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     resvg::render(&tree, tiny_skia::Transform::from_scale(scale, scale), &mut pixmap.as_mut());
+    pixmap.encode_png().map_err(|e| PngError::Encode(e.to_string()))
+}
+
+/// Draw `svg` (its units: pixels of the image) over a `width x height` RGB8 image, as PNG bytes.
+pub(crate) fn overlay_png(rgb: &[u8], width: u32, height: u32, svg: &str) -> Result<Vec<u8>, PngError> {
+    let tree = usvg::Tree::from_str(svg, &options())?;
+    let mut pixmap = tiny_skia::Pixmap::new(width, height).ok_or(PngError::Empty(width, height))?;
+    for (dst, src) in pixmap.data_mut().chunks_exact_mut(4).zip(rgb.chunks_exact(3)) {
+        dst.copy_from_slice(&[src[0], src[1], src[2], 255]);
+    }
+    resvg::render(&tree, tiny_skia::Transform::identity(), &mut pixmap.as_mut());
     pixmap.encode_png().map_err(|e| PngError::Encode(e.to_string()))
 }
 

@@ -131,13 +131,19 @@ impl IsolatedClient {
     /// Send `request` and wait (within `call_timeout_ms`) for its reply. A timeout or the
     /// process's exit is for the shell to treat as its own failure.
     pub async fn call(&mut self, request: &[u8]) -> Result<Vec<u8>, CallFailure> {
+        self.call_within(request, self.args.config.call_timeout()).await
+    }
+
+    /// [`IsolatedClient::call`] with its own deadline, for a request known to take longer
+    /// (loading a model) or to wait for data (the next camera frame).
+    pub async fn call_within(&mut self, request: &[u8], timeout: Duration) -> Result<Vec<u8>, CallFailure> {
         if let Some(report) = self.exited() {
             return Err(CallFailure::Exited(report.to_string()));
         }
         self.seq += 1;
         let seq = self.seq;
         self.requests.publish_copy(EnvelopeHeader::new(EnvelopeKind::Request, seq, request.len()), request)?;
-        let deadline = tokio::time::Instant::now() + self.args.config.call_timeout();
+        let deadline = tokio::time::Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(tokio::time::Instant::now());
             let reply = tokio::select! {
