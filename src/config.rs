@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use glide_autopilot::AutopilotConfig;
+use glide_detection::DetectionConfig;
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_heartbeat::HeartbeatConfig;
 use glide_mapping::MappingConfig;
@@ -76,6 +77,9 @@ pub(crate) struct VehicleConfig {
     /// UAVs: the PX4 bridge (MAVLink).
     #[serde(default)]
     pub(crate) autopilot: AutopilotConfig,
+    /// UAVs: the detector on the camera's frames (ONNX Runtime, in its own process).
+    #[serde(default)]
+    pub(crate) detection: DetectionConfig,
     /// The in-vehicle shared-memory transport (iceoryx2).
     #[serde(default)]
     pub(crate) shm: ShmConfig,
@@ -133,6 +137,15 @@ impl VehicleConfig {
     fn with_fleet(path: &Path) -> impl FnOnce(&mut Self) -> Result<(), ConfigError> + '_ {
         move |cfg| {
             cfg.fleet = FleetConfig::load_named(path, cfg.fleet_file.as_deref())?;
+            // The detector's files are relative to this file; its class map defaults to the role's.
+            let dir = path.parent().unwrap_or(Path::new("."));
+            cfg.detection = cfg.detection.clone().resolved(dir);
+            if cfg.detection.classes.is_empty() {
+                cfg.detection.classes = match cfg.role() {
+                    Role::UavScout => glide_detection::obstacle_classes(),
+                    _ => glide_detection::victim_classes(),
+                };
+            }
             let area = cfg.area();
             cfg.autopilot.offboard = cfg.autopilot.offboard.clone().fence_or_area(area.as_ref());
             Ok(())
@@ -172,6 +185,12 @@ impl Validate for VehicleConfig {
         v.section("recovery", &self.recovery);
         v.section("drive_by_wire", &self.drive_by_wire);
         v.section("autopilot", &self.autopilot);
+        v.section("detection", &self.detection);
+        v.check(
+            "detection.enabled",
+            !(self.detection.enabled && self.role() == Role::Ugv),
+            "only the UAVs run a detector",
+        );
         v.section("shm", &self.shm);
         v.section("live", &self.live);
         v.section("isolation", &self.isolation);
@@ -253,7 +272,31 @@ mod tests {
             let shm = ShmConfig { prefix: format!("glide/glide/{}", cfg.vehicle.name), ..ShmConfig::default() };
             assert_eq!(cfg.shm, shm, "{file}");
             assert_eq!(cfg.live.start, glide_sim_live::LiveConfig::default().start);
+            let classes = match role {
+                Role::UavScout => glide_detection::obstacle_classes(),
+                _ => glide_detection::victim_classes(),
+            };
+            let detection = DetectionConfig {
+                model: PathBuf::from("/etc/glide/models/detector.onnx"),
+                classes,
+                ..Default::default()
+            };
+            assert_eq!(cfg.detection, detection, "{file}");
         }
+    }
+
+    #[test]
+    fn detection_paths_are_relative_to_the_file_and_only_uavs_detect() {
+        let cfg =
+            VehicleConfig::parse("[vehicle]\nname = \"uav-scout\"\n[detection]\nenabled = true\nmodel = \"m.onnx\"\n")
+                .unwrap();
+        assert_eq!(cfg.detection.model, PathBuf::from("m.onnx"), "test.toml lies in the current directory");
+        assert_eq!(cfg.detection.classes, glide_detection::obstacle_classes(), "the scout's default map");
+        let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[detection]\nenabled = true\nmodel = \"m.onnx\"\n")
+            .unwrap_err();
+        assert_eq!(e.key_path, "detection.enabled");
+        let e = VehicleConfig::parse("[vehicle]\nname = \"uav-search\"\n[detection]\nenabled = true\n").unwrap_err();
+        assert_eq!(e.key_path, "detection.model");
     }
 
     #[test]

@@ -36,10 +36,12 @@ pub(crate) fn channel(cfg: &VehicleConfig, name: &str) -> IsolationConfig {
     c
 }
 
-/// How to start child `name`, when the config isolates it: this executable, with the
-/// hidden subcommand, the log settings of this process and the same config file.
+/// How to start child `name`, when the config isolates it (the detector always runs in
+/// its own process): this executable, with the hidden subcommand, the log settings of this
+/// process and the same config file.
 pub(crate) fn process_args(cfg: &VehicleConfig, name: &str) -> Result<Option<ProcessChildArgs>, IsolationError> {
-    if cfg.supervisor.isolation_of(name) != Isolation::Process {
+    let always = name == glide_detection::host::CHILD_NAME;
+    if !always && cfg.supervisor.isolation_of(name) != Isolation::Process {
         return Ok(None);
     }
     let config = cfg.source.clone().ok_or_else(|| IsolationError::NoConfigFile(name.to_string()))?;
@@ -57,6 +59,17 @@ pub(crate) fn process_args(cfg: &VehicleConfig, name: &str) -> Result<Option<Pro
 
 /// What the child process for `name` hosts (`None`: the actor cannot be isolated).
 pub(crate) fn host(cfg: &VehicleConfig, name: &str) -> Option<Box<dyn IsolatedActor>> {
-    (name == glide_planner::isolated::CHILD_NAME)
-        .then(|| Box::new(glide_planner::isolated::PlannerHost::new(cfg.planner.clone(), &cfg.ugv)) as _)
+    match name {
+        glide_planner::isolated::CHILD_NAME => {
+            Some(Box::new(glide_planner::isolated::PlannerHost::new(cfg.planner.clone(), &cfg.ugv)))
+        }
+        glide_detection::host::CHILD_NAME if cfg.detection.enabled => {
+            Some(Box::new(glide_detection::host::DetectorHost::new(
+                cfg.detection.clone(),
+                cfg.detection.classes.clone(),
+                cfg.shm.clone(),
+            )))
+        }
+        _ => None,
+    }
 }

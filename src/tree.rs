@@ -11,7 +11,7 @@ use glide_heartbeat::{AnnounceSafeState, HeartbeatShared, StateBoard};
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{
-    ChildSpec, Hardware, LookupError, SafeState, SafeStateSet, SupervisionTree, SupervisorSpec, TreeError,
+    ChildSpec, Hardware, LookupError, Readiness, SafeState, SafeStateSet, SupervisionTree, SupervisorSpec, TreeError,
 };
 
 use crate::config::VehicleConfig;
@@ -23,6 +23,7 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
     use glide_sim_live::{px4, world};
     const HEARTBEAT: &str = glide_heartbeat::shell::CHILD_NAME;
     const AUTOPILOT: &str = glide_autopilot::supervision::CHILD_NAME;
+    const DETECTION: &str = glide_detection::host::CHILD_NAME;
     match role {
         // `world` runs only under --simulate (the simulated vehicle and its sensors).
         Role::Ugv => &[
@@ -38,8 +39,9 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
             crate::inbox::CHILD_NAME,
         ],
         // `px4-sim` runs only under --simulate (the simulated PX4 and airframe).
-        Role::UavSearch => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD],
-        Role::UavScout => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, TASKS_CHILD],
+        // `detection` runs only when `[detection]` is enabled.
+        Role::UavSearch => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, DETECTION],
+        Role::UavScout => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, TASKS_CHILD, DETECTION],
     }
 }
 
@@ -55,9 +57,9 @@ pub(crate) enum BuildError {
     /// A process-isolated child cannot be started as configured.
     #[error("isolation: {0}")]
     Isolation(#[from] crate::isolation::IsolationError),
-    /// The autopilot's MAVLink signing key.
-    #[error("autopilot: {0}")]
-    SigningKey(#[from] glide_autopilot::signing::KeyFileError),
+    /// The UAV's children.
+    #[error(transparent)]
+    Uav(#[from] crate::uav::UavError),
 }
 
 /// A vehicle's tree and what its actors share outside it.
@@ -67,6 +69,8 @@ pub(crate) struct VehicleTree {
     /// The latest vehicle state, written by pose/tracking/autopilot actors.
     #[allow(dead_code)]
     pub(crate) board: StateBoard,
+    /// What the vehicle waits for before it reports ready (a warming detector).
+    pub(crate) readiness: Readiness,
 }
 
 /// Build the tree of `cfg`'s vehicle, talking over `link`, with real or simulated hardware.
@@ -78,6 +82,7 @@ pub(crate) fn build(
 ) -> Result<VehicleTree, BuildError> {
     let role = cfg.role();
     let board = StateBoard::new();
+    let readiness = Readiness::new();
     let heartbeat = HeartbeatShared::new(link.clone(), boot_epoch, board.clone(), cfg.heartbeat.clone());
     let mut spec: SupervisorSpec = cfg.supervisor.root_spec();
     let mut children: Vec<ChildSpec> = vec![glide_heartbeat::child(heartbeat.clone())];
@@ -92,7 +97,7 @@ pub(crate) fn build(
             ugv = Some((parts.peers, parts.progress));
         }
         Role::UavSearch | Role::UavScout => {
-            let mut parts = crate::uav::children(cfg, link.clone(), hardware, board.clone())?;
+            let mut parts = crate::uav::children(cfg, link.clone(), hardware, board.clone(), &readiness)?;
             children.append(&mut parts.children);
             hooks.push(parts.hold.clone());
             uav = Some(parts);
@@ -109,7 +114,7 @@ pub(crate) fn build(
     if let Some(parts) = &uav {
         parts.bind(tree.registry())?;
     }
-    Ok(VehicleTree { tree: Arc::new(tree), board })
+    Ok(VehicleTree { tree: Arc::new(tree), board, readiness })
 }
 
 /// The role's safe state: every role announces it to the fleet, next to the role's own
@@ -134,7 +139,9 @@ mod tests {
             let t = build(&cfg, link, Hardware::Simulated, 1).unwrap();
             let paths = t.tree.registry().paths();
             assert_eq!(paths[1], format!("{name}/heartbeat"));
-            assert_eq!(paths.len(), 1 + child_names(role).len());
+            // Every child but `detection` (not enabled here).
+            let expected = child_names(role).len() - usize::from(role != Role::Ugv);
+            assert_eq!(paths.len(), 1 + expected);
         }
     }
 }

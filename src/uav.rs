@@ -7,11 +7,12 @@ use std::sync::Arc;
 use glide_autopilot::actor::{AutopilotHandle, AutopilotMsg};
 use glide_autopilot::hold::HoldPosition;
 use glide_autopilot::signing::KeyFileError;
+use glide_detection::actor::{DetectionArgs, DetectionSink};
 use glide_messages::wire::WireMessage;
 use glide_messages::VehicleId;
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
-use glide_runtime::supervisor::{ChildSpec, Hardware, LookupError, Registry, RestartType, SafeState};
+use glide_runtime::supervisor::{ChildSpec, Hardware, LookupError, Readiness, Registry, RestartType, SafeState};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 use tokio::task::JoinHandle;
 
@@ -43,6 +44,17 @@ pub(crate) struct UavParts {
     pub(crate) autopilot: Peer<AutopilotMsg>,
 }
 
+/// Why the UAV's children cannot be declared.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum UavError {
+    /// The autopilot's MAVLink signing key.
+    #[error("autopilot: {0}")]
+    SigningKey(#[from] KeyFileError),
+    /// The detector's child process.
+    #[error("detection: {0}")]
+    Detection(#[from] crate::isolation::IsolationError),
+}
+
 impl UavParts {
     /// Bind the late-bound peers.
     pub(crate) fn bind(&self, registry: &Registry) -> Result<(), LookupError> {
@@ -57,7 +69,8 @@ pub(crate) fn children(
     link: SharedLink,
     hardware: Hardware,
     board: StateBoard,
-) -> Result<UavParts, KeyFileError> {
+    readiness: &Readiness,
+) -> Result<UavParts, UavError> {
     let vehicle = link.vehicle();
     let handle = AutopilotHandle::new(cfg.autopilot.clone(), &cfg.fleet.datum)?;
     let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?);
@@ -75,7 +88,36 @@ pub(crate) fn children(
     if cfg.role() == Role::UavScout {
         children.push(tasks_child(link, vehicle, autopilot.clone()));
     }
+    if cfg.detection.enabled {
+        children.push(detection_child(cfg, readiness)?);
+    }
     Ok(UavParts { children, hold, autopilot })
+}
+
+/// How long after a failed model load the detector tries again.
+const DETECTION_RETRY: Duration = Duration::from_secs(30);
+
+/// `detection`: the detector in its own process, on the camera service's frames. Each
+/// frame's detections are counted by label here; georeferencing them is the next step of
+/// the role's flow.
+fn detection_child(cfg: &VehicleConfig, readiness: &Readiness) -> Result<ChildSpec, crate::isolation::IsolationError> {
+    let name = glide_detection::host::CHILD_NAME;
+    let process = crate::isolation::process_args(cfg, name)?.expect("the detector always runs in its own process");
+    let labelled = Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let count = labelled.clone();
+    let sink: DetectionSink = Arc::new(move |f: &glide_detection::FrameDetections| {
+        let n = f.detections.iter().filter(|d| d.label.is_some()).count() as u64;
+        count.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+    });
+    let args = DetectionArgs {
+        process,
+        config: cfg.detection.clone(),
+        sink,
+        readiness: readiness.clone(),
+        counters: Default::default(),
+        retry: DETECTION_RETRY,
+    };
+    Ok(glide_detection::actor::child(args).with_counter("labelled", labelled))
 }
 
 /// The scout's task forwarder: `ScoutTask`s for this vehicle from the link to the

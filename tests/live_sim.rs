@@ -75,7 +75,7 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     )
     .unwrap();
     let log = dir.path().join("glide.log");
-    let mut guard = run_simulated(&config, Some(&log));
+    let mut guard = run_simulated(&config, Some(&log), &[]);
     let pid = guard.0.as_ref().unwrap().id().to_string();
 
     let end = Instant::now() + DEADLINE;

@@ -61,7 +61,7 @@ fn kill_restarts_and_sigterm_stops_cleanly() {
         format!("[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n", run_dir.display()),
     )
     .unwrap();
-    let mut guard = run_simulated(&config, None);
+    let mut guard = run_simulated(&config, None, &[]);
 
     let s = until(&config, |s| heartbeat(s)["state"] == "running");
     assert_eq!(s["mode"], "running");
@@ -104,7 +104,7 @@ fn safe_state_holds_the_process_until_an_operator_reset() {
     )
     .unwrap();
     let log = dir.path().join("glide.log");
-    let mut guard = run_simulated(&config, Some(&log));
+    let mut guard = run_simulated(&config, Some(&log), &[]);
     let cfg = config.to_str().unwrap();
     until(&config, |s| heartbeat(s)["state"] == "running");
     assert!(glide(&["kill", "heartbeat", "--config", cfg]).status.success());

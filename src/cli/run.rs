@@ -17,7 +17,7 @@ use glide_runtime::control::ControlServer;
 use glide_runtime::link::{InProcessHub, SharedLink};
 use glide_runtime::sd_notify::SystemdNotifier;
 use glide_runtime::supervisor::SupervisionTree;
-use glide_runtime::supervisor::{Hardware, ShutdownError, TreeMode};
+use glide_runtime::supervisor::{Hardware, Readiness, ShutdownError, TreeMode};
 use tokio::signal::unix::{signal, SignalKind};
 
 use crate::config::VehicleConfig;
@@ -92,11 +92,10 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
         socket = %server.path().display(),
         "vehicle running"
     );
-    // systemd (Type=notify, WatchdogSec=): ready now; pings only while the tree answers.
+    // systemd (Type=notify, WatchdogSec=): ready once nothing is warming (a detector's
+    // model load); pings only while the tree answers.
     let notifier = SystemdNotifier::from_env();
-    if let Err(e) = notifier.ready() {
-        tracing::warn!(error = %e, "cannot notify systemd");
-    }
+    let ready = tokio::spawn(report_ready(notifier.clone(), vehicle.readiness.clone()));
     let watchdog = tokio::spawn(watchdog(notifier.clone(), vehicle.tree.clone()));
     loop {
         let which = tokio::select! {
@@ -117,10 +116,25 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
         }
     }
     watchdog.abort();
+    ready.abort();
     debug_assert_ne!(vehicle.tree.mode(), TreeMode::SafeState);
     drop(server);
     tracing::info!("stopped");
     ExitCode::SUCCESS
+}
+
+/// Tell systemd and the operator that the vehicle is ready, once nothing it waits for is
+/// pending.
+async fn report_ready(notifier: SystemdNotifier, readiness: Readiness) {
+    let pending = readiness.pending();
+    if !pending.is_empty() {
+        tracing::info!(waiting_for = ?pending, "vehicle not ready yet");
+    }
+    readiness.wait().await;
+    tracing::info!("vehicle ready");
+    if let Err(e) = notifier.ready() {
+        tracing::warn!(error = %e, "cannot notify systemd");
+    }
 }
 
 /// The systemd watchdog loop: each ping waits for the root supervisor to answer a probe

@@ -27,14 +27,16 @@ pub(crate) fn status(config: &Path) -> Option<serde_json::Value> {
     serde_json::from_slice(&out.stdout).ok()
 }
 
-/// Start `glide run --simulate --config CONFIG`, its log (stderr) going to `log` when given.
-pub(crate) fn run_simulated(config: &Path, log: Option<&Path>) -> Guard {
+/// Start `glide run --simulate --config CONFIG` with `env` added to its environment, its
+/// log (stderr) going to `log` when given.
+pub(crate) fn run_simulated(config: &Path, log: Option<&Path>, env: &[(&str, &Path)]) -> Guard {
     let stderr = match log {
         Some(path) => Stdio::from(std::fs::File::create(path).unwrap()),
         None => Stdio::null(),
     };
     let child = Command::new(env!("CARGO_BIN_EXE_glide"))
         .args(["run", "--simulate", "--config", config.to_str().unwrap()])
+        .envs(env.iter().copied())
         .stdout(Stdio::null())
         .stderr(stderr)
         .spawn()

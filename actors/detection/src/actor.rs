@@ -11,7 +11,7 @@
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use glide_runtime::isolation::{failure, fatal, CallFailure, ExitReport, IsolatedClient, ProcessChildArgs};
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, OsPid, PanelBoard, Readiness, RestartType, Severity};
@@ -27,8 +27,8 @@ pub type DetectionSink = Arc<dyn Fn(&FrameDetections) + Send + Sync>;
 
 /// How long one request waits for a camera frame.
 const FRAME_WAIT: Duration = Duration::from_millis(500);
-/// Status panel refresh period.
-const PANEL_PERIOD: Duration = Duration::from_millis(500);
+/// The alarm raised while the detector cannot load its model or library.
+pub const UNAVAILABLE_ALARM: &str = "detection/unavailable";
 /// Inference times kept for the p99.
 const WINDOW: usize = 512;
 
@@ -39,9 +39,6 @@ pub enum DetectionMsg {
     Step,
     /// The process ended (from its watcher).
     Exited(ExitReport),
-    /// Test hook: make the process crash inside native code (needs the process started
-    /// with the test hooks armed).
-    InjectCrash,
 }
 
 /// Counters shown in `glide status`; kept across restarts.
@@ -125,7 +122,6 @@ pub struct DetectionState {
     model: Option<ModelSummary>,
     inference_us: VecDeque<u32>,
     last: Option<FrameDetections>,
-    published: Option<Instant>,
     state: &'static str,
     error: Option<String>,
 }
@@ -154,11 +150,8 @@ impl DetectionState {
         }
     }
 
-    fn publish(&mut self, force: bool) {
-        if force || self.published.is_none_or(|t| t.elapsed() >= PANEL_PERIOD) {
-            self.panels.publish(CHILD_NAME, &self.panel());
-            self.published = Some(Instant::now());
-        }
+    fn publish(&self) {
+        self.panels.publish(CHILD_NAME, &self.panel());
     }
 
     fn on_frame(&mut self, f: FrameDetections) {
@@ -173,7 +166,7 @@ impl DetectionState {
         (self.args.sink)(&f);
         self.last = Some(f);
         self.state = "running";
-        self.publish(false);
+        self.publish();
     }
 }
 
@@ -193,7 +186,7 @@ impl Actor for DetectionActor {
         };
         let client = IsolatedClient::start(args.process.clone(), os_pid, on_exit).await?;
         myself.cast(DetectionMsg::Step)?;
-        let mut state = DetectionState {
+        let state = DetectionState {
             client,
             args,
             alarms,
@@ -201,11 +194,10 @@ impl Actor for DetectionActor {
             model: None,
             inference_us: VecDeque::with_capacity(WINDOW),
             last: None,
-            published: None,
             state: "warming",
             error: None,
         };
-        state.publish(true);
+        state.publish();
         Ok(state)
     }
 
@@ -217,13 +209,6 @@ impl Actor for DetectionActor {
     ) -> Result<(), ActorProcessingErr> {
         match msg {
             DetectionMsg::Exited(report) => Err(failure(&st.client, &report.to_string())),
-            DetectionMsg::InjectCrash => {
-                let r = st.client.call(&protocol::encode(&Request::Crash)).await;
-                match r.as_ref().err().and_then(fatal) {
-                    Some(how) => Err(failure(&st.client, &how)),
-                    None => Ok(()),
-                }
-            }
             DetectionMsg::Step if st.model.is_none() => warm(&myself, st).await,
             DetectionMsg::Step => next(&myself, st).await,
         }
@@ -251,7 +236,7 @@ fn sort(st: &DetectionState, r: Result<Vec<u8>, CallFailure>) -> Result<Result<R
 
 async fn warm(myself: &ActorRef<DetectionMsg>, st: &mut DetectionState) -> Result<(), ActorProcessingErr> {
     st.state = "warming";
-    st.publish(true);
+    st.publish();
     let timeout = Duration::from_secs_f64(st.args.config.warmup_timeout_s);
     let r = st.client.call_within(&protocol::encode(&Request::Warm), timeout).await;
     match sort(st, r)? {
@@ -260,21 +245,21 @@ async fn warm(myself: &ActorRef<DetectionMsg>, st: &mut DetectionState) -> Resul
                 model = %m.model, sha256 = %m.sha256, provider = m.provider.as_str(), input = m.input_size,
                 warmup_ms = m.warmup_ms, runtime = %m.runtime, "detector warm"
             );
-            st.alarms.clear(CHILD_NAME);
+            st.alarms.clear(UNAVAILABLE_ALARM);
             st.args.readiness.release(CHILD_NAME);
             st.model = Some(m);
             st.error = None;
             st.state = "running";
-            st.publish(true);
+            st.publish();
             myself.cast(DetectionMsg::Step)?;
         }
         Ok(other) => return Err(failure(&st.client, &format!("answered warm-up with {other:?}"))),
         Err(why) => {
             tracing::error!(cause = %why, retry_s = st.args.retry.as_secs_f64(), "detector unavailable");
-            st.alarms.raise(CHILD_NAME, Severity::Warning, format!("detector unavailable: {why}"));
+            st.alarms.raise(UNAVAILABLE_ALARM, Severity::Warning, format!("detector unavailable: {why}"));
             st.state = "unavailable";
             st.error = Some(why);
-            st.publish(true);
+            st.publish();
             myself.send_after(st.args.retry, || DetectionMsg::Step);
         }
     }
@@ -289,7 +274,7 @@ async fn next(myself: &ActorRef<DetectionMsg>, st: &mut DetectionState) -> Resul
         Ok(Reply::Frame(f)) => st.on_frame(f),
         Ok(Reply::NoFrame) => {
             st.state = "no frames";
-            st.publish(false);
+            st.publish();
         }
         Ok(other) => return Err(failure(&st.client, &format!("answered a frame request with {other:?}"))),
         Err(why) => {
@@ -298,7 +283,7 @@ async fn next(myself: &ActorRef<DetectionMsg>, st: &mut DetectionState) -> Resul
                 tracing::warn!(cause = %why, "frame not detected on");
             }
             st.error = Some(why);
-            st.publish(false);
+            st.publish();
         }
     }
     myself.cast(DetectionMsg::Step)?;

@@ -28,7 +28,7 @@ pub struct DetectorHost {
     camera: Option<(ShmNode, ImageSubscriber)>,
     detector: Option<Detector>,
     last_frame: Option<u64>,
-    hooks: bool,
+    crash_file: Option<std::path::PathBuf>,
 }
 
 impl std::fmt::Debug for DetectorHost {
@@ -41,8 +41,8 @@ impl DetectorHost {
     /// A host for `cfg` (paths resolved), mapping classes by `classes`, reading the camera
     /// service of `shm`. Nothing is loaded until the first [`Request::Warm`].
     pub fn new(cfg: DetectionConfig, classes: BTreeMap<String, Label>, shm: ShmConfig) -> Self {
-        let hooks = std::env::var(protocol::TEST_HOOKS_ENV).is_ok_and(|v| v == "1");
-        Self { cfg, classes, shm, camera: None, detector: None, last_frame: None, hooks }
+        let crash_file = std::env::var_os(protocol::TEST_CRASH_ENV).map(Into::into);
+        Self { cfg, classes, shm, camera: None, detector: None, last_frame: None, crash_file }
     }
 
     fn warm(&mut self) -> Result<Reply, String> {
@@ -103,6 +103,9 @@ impl DetectorHost {
         let t0 = Instant::now();
         detector.preprocess(&frame).map_err(|e| format!("frame {}: {e}", h.frame_id))?;
         drop(sample);
+        if self.crash_file.as_ref().is_some_and(|f| std::fs::remove_file(f).is_ok()) {
+            crash();
+        }
         let t1 = Instant::now();
         detector.infer().map_err(|e| e.to_string())?;
         let t2 = Instant::now();
@@ -130,17 +133,18 @@ impl IsolatedActor for DetectorHost {
         let reply = match protocol::decode::<Request>(request)? {
             Request::Warm => self.warm()?,
             Request::Next { wait_ms } => self.next(Duration::from_millis(u64::from(wait_ms)))?,
-            Request::Crash if self.hooks => crash(),
-            Request::Crash => return Err("test hooks are off in this process".into()),
         };
         Ok(protocol::encode(&reply))
     }
 }
 
-/// Die as a segfault in native code would (the test hook).
+/// Die as a segfault in native code would (the test hook, [`protocol::TEST_CRASH_ENV`]).
 fn crash() -> ! {
-    // SAFETY: raising a signal is always sound; SIGSEGV's default action ends the process.
+    // SAFETY: restoring a signal's default disposition and raising it are always sound;
+    // SIGSEGV's default action ends the process. (The Rust runtime's own SIGSEGV handler,
+    // for stack overflows, would otherwise swallow a raised signal.)
     unsafe {
+        libc::signal(libc::SIGSEGV, libc::SIG_DFL);
         libc::raise(libc::SIGSEGV);
     }
     std::process::abort()

@@ -17,13 +17,12 @@ pub enum Request {
         /// How long to wait for a frame, milliseconds.
         wait_ms: u32,
     },
-    /// Test hook: crash the process inside native code (honoured only when the process was
-    /// started with [`TEST_HOOKS_ENV`] = 1).
-    Crash,
 }
 
-/// The environment variable that arms the test hooks of a detector process.
-pub const TEST_HOOKS_ENV: &str = "GLIDE_DETECTION_TEST_HOOKS";
+/// Test hook: when this environment variable names a file and the file exists, the
+/// detector process deletes it and crashes (SIGSEGV) on its next frame, between
+/// pre-processing and inference — as a fault inside ONNX Runtime would.
+pub const TEST_CRASH_ENV: &str = "GLIDE_DETECTION_TEST_CRASH_FILE";
 
 /// The detector process's answer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,824 @@
+//! Detection path: synthetic 1920×1080 RGB frames published at 30 Hz into iceoryx2 → a
+//! detector thread running model (b) (YOLO11n-shaped, `models/yolo11n-{640,320}.onnx`) on
+//! ONNX Runtime with one intra-op thread → the compact `FrameDetections` message (postcard)
+//! pushed into a bounded channel that a "link" thread drains.
+//!
+//! Three threads per live run: the camera (sleeps until each 1/30 s tick, writes the next of
+//! 8 distinct frames into a loan and sends it), the detector (drains the subscriber and takes
+//! the newest frame, counting the ones it skipped by `frame_id` gaps; pre-processes it in
+//! place, drops the sample, infers, decodes, encodes and hands off) and the link. Per stage
+//! p50 / p99 / max:
+//!
+//! * `transport`: the camera's publish (loan + write + send, from the capture time) plus the
+//!   detector's pick-up (from the later of the send and the moment the detector asked for a
+//!   frame, to holding it: the wake-up, or the drain of a queue) plus giving the frame back.
+//!   The wait of a frame for a busy detector is not transport; it is `queue_wait`, and
+//!   `frame_age` is capture → held with that wait in.
+//! * `preprocess`, `inference`, `postprocess` (`Detector`'s three stages).
+//! * `handoff`: building and encoding the `FrameDetections`, `try_send` into the link channel.
+//! * `pipeline_overhead`: transport + preprocess + postprocess + handoff, per frame.
+//!
+//! Beside it, in the same run: the same live pipeline with a copying transport (each frame
+//! `to_vec()`ed and sent through a std mpsc channel, the same transport stage measured that
+//! way); an offline pass of our three stages over the same 8 frames in a plain loop; and
+//! `bench/python/detect_baseline.py` (OpenCV + NumPy pre/post-processing, the onnxruntime
+//! package for inference, one intra-op thread) on the same frames, written to a temp file.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use glide_bench::{print_summary, round3, Samples};
+use glide_detection::protocol::{decode, encode};
+use glide_detection::{DetectionConfig, Detector, FrameDetections, FrameRef, Label, StageTimes};
+use glide_messages::shm::{ImageHeader, PixelFormat};
+use glide_runtime::shm::{
+    ImagePublisher, ImageSample, ImageSubscriber, ShmConfig, ShmNode, ShmReceiveError, SliceServiceConfig,
+};
+use serde_json::{json, Value};
+
+const WIDTH: u32 = 1920;
+const HEIGHT: u32 = 1080;
+const FRAME_BYTES: usize = WIDTH as usize * HEIGHT as usize * 3;
+/// Distinct synthetic frames, cycled.
+const RING: usize = 8;
+/// Bright rectangles moving over the gradient.
+const RECTS: usize = 40;
+/// The camera's rate, and the fallback when the 320 model skips at it.
+const RATE_HZ: f64 = 30.0;
+const SLOW_RATE_HZ: f64 = 15.0;
+/// Length of each live run.
+const LIVE: Duration = Duration::from_secs(10);
+/// Frames published in the first half second are not measured (first touch of the segments).
+const LIVE_WARMUP_FRAMES: u64 = 15;
+/// Inferences on a grey frame after loading a model.
+const WARMUP_RUNS: u32 = 3;
+/// The offline pass and the Python script: the ring cycled this often, the first few not measured.
+const OFFLINE_REPEAT: usize = 13;
+const OFFLINE_WARMUP: usize = 3;
+/// Messages the link channel holds.
+const LINK_CAPACITY: usize = 8;
+/// How long the detector waits for a frame before checking whether the camera stopped.
+const RECEIVE_WAIT: Duration = Duration::from_millis(100);
+/// ONNX Runtime intra-op threads (the other core runs the camera and the link).
+const THREADS: u32 = 1;
+/// Targets (reported, not asserted).
+const OVERHEAD_TARGET_US: f64 = 2000.0;
+const PYTHON_SPEEDUP_TARGET: f64 = 5.0;
+const INFERENCE_TOLERANCE: f64 = 0.05;
+const FRAME_BUDGET_US: f64 = 30_000.0;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("bench/ has a parent").to_path_buf()
+}
+
+fn setup_missing(what: &str) -> ! {
+    eprintln!("detection bench: {what}; run scripts/setup (it installs ONNX Runtime, the Python venv and the models)");
+    std::process::exit(2);
+}
+
+// ---------------------------------------------------------------------------------------
+// Synthetic frames
+// ---------------------------------------------------------------------------------------
+
+/// SplitMix64: a deterministic stream for the rectangles and the texture.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        mix(self.0)
+    }
+
+    fn range(&mut self, lo: i64, hi: i64) -> i64 {
+        lo + (self.next_u64() % (hi - lo) as u64) as i64
+    }
+}
+
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// `RING` frames: a smooth colour gradient with mild texture (as `scripts/make-models`'
+/// calibration frame) and `RECTS` bright rectangles, 16..160 px, each moving a few pixels
+/// per frame.
+fn synthetic_frames() -> Vec<Vec<u8>> {
+    let (w, h) = (WIDTH as usize, HEIGHT as usize);
+    let mut base = vec![0u8; FRAME_BYTES];
+    for y in 0..h {
+        for x in 0..w {
+            let (xf, yf) = (x as f32, y as f32);
+            let rgb = [
+                50.0 + 130.0 * xf / 1919.0 + 20.0 * (yf / 90.0).sin(),
+                60.0 + 90.0 * yf / 1079.0 + 25.0 * (xf / 170.0).sin(),
+                100.0 + 60.0 * ((xf + yf) / 300.0).cos(),
+            ];
+            for (c, v) in rgb.into_iter().enumerate() {
+                let i = (y * w + x) * 3 + c;
+                let noise = (mix(i as u64) % 13) as f32 - 6.0;
+                base[i] = (v + noise).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+    let mut rng = SplitMix(1080);
+    let rects: Vec<[i64; 9]> = (0..RECTS)
+        .map(|_| {
+            let (rw, rh) = (rng.range(16, 160), rng.range(16, 160));
+            let (x0, y0) = (rng.range(0, w as i64 - rw), rng.range(0, h as i64 - rh));
+            let (vx, vy) = (rng.range(-12, 13), rng.range(-8, 9));
+            [rw, rh, x0, y0, vx, vy, rng.range(150, 256), rng.range(150, 256), rng.range(150, 256)]
+        })
+        .collect();
+    (0..RING as i64)
+        .map(|k| {
+            let mut f = base.clone();
+            for &[rw, rh, x0, y0, vx, vy, r, g, b] in &rects {
+                let x = (x0 + vx * k).rem_euclid(w as i64 - rw) as usize;
+                let y = (y0 + vy * k).rem_euclid(h as i64 - rh) as usize;
+                for row in y..y + rh as usize {
+                    for px in f[(row * w + x) * 3..(row * w + x + rw as usize) * 3].chunks_exact_mut(3) {
+                        px.copy_from_slice(&[r as u8, g as u8, b as u8]);
+                    }
+                }
+            }
+            f
+        })
+        .collect()
+}
+
+/// The frames back to back in a temp file for the Python script; removed on drop.
+struct FramesFile(PathBuf);
+
+impl FramesFile {
+    fn write(frames: &[Vec<u8>]) -> Self {
+        let path = std::env::temp_dir().join(format!("glide-bench-detection-{}.rgb", std::process::id()));
+        std::fs::write(&path, frames.concat()).unwrap_or_else(|e| panic!("writing {}: {e}", path.display()));
+        Self(path)
+    }
+}
+
+impl Drop for FramesFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Transports: iceoryx2 zero copy, or a copy into a Vec through a channel
+// ---------------------------------------------------------------------------------------
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Transport {
+    Shm,
+    Copy,
+}
+
+type CopyMessage = (ImageHeader, Vec<u8>);
+
+enum Camera {
+    Shm(ImagePublisher),
+    Copy(mpsc::Sender<CopyMessage>),
+}
+
+impl Camera {
+    /// Publish one frame; returns how long writing its bytes took (into the loan, or the
+    /// `to_vec` copy).
+    fn publish(&self, header: ImageHeader, bytes: &[u8]) -> Duration {
+        match self {
+            Camera::Shm(p) => {
+                let loan = p.loan(header, bytes.len()).expect("loan");
+                let t0 = Instant::now();
+                let written = loan.write_from_slice(bytes).expect("write");
+                let write = t0.elapsed();
+                written.send().expect("send");
+                write
+            }
+            Camera::Copy(tx) => {
+                let t0 = Instant::now();
+                let copy = bytes.to_vec();
+                let write = t0.elapsed();
+                tx.send((header, copy)).expect("the detector hung up");
+                write
+            }
+        }
+    }
+}
+
+enum Frames {
+    Shm(ImageSubscriber),
+    Copy(mpsc::Receiver<CopyMessage>),
+}
+
+enum Held {
+    Shm(ImageSample),
+    Copy(CopyMessage),
+}
+
+impl Held {
+    fn header(&self) -> ImageHeader {
+        match self {
+            Held::Shm(s) => *s.header(),
+            Held::Copy((h, _)) => *h,
+        }
+    }
+
+    fn bytes(&self) -> &[u8] {
+        match self {
+            Held::Shm(s) => s.payload(),
+            Held::Copy((_, b)) => b,
+        }
+    }
+}
+
+impl Frames {
+    /// The newest frame: drain what is queued and keep the last (the older ones are dropped
+    /// here); when nothing is queued, wait up to `wait` for one.
+    fn newest(&self, wait: Duration) -> Option<Held> {
+        match self {
+            Frames::Shm(sub) => {
+                let mut newest = None;
+                while let Some(s) = sub.try_receive().expect("receive") {
+                    newest = Some(s);
+                }
+                newest
+                    .or_else(|| match sub.receive_timeout(wait) {
+                        Ok(s) => Some(s),
+                        Err(ShmReceiveError::Timeout { .. }) => None,
+                        Err(e) => panic!("receive: {e}"),
+                    })
+                    .map(Held::Shm)
+            }
+            Frames::Copy(rx) => {
+                let mut newest = None;
+                while let Ok(m) = rx.try_recv() {
+                    newest = Some(m);
+                }
+                newest.or_else(|| rx.recv_timeout(wait).ok()).map(Held::Copy)
+            }
+        }
+    }
+}
+
+/// The camera service as `glide_runtime` sizes it, except that the subscriber may borrow 2
+/// samples: draining to the newest frame holds the one received while asking for the next.
+fn shm_config(prefix: &str) -> ShmConfig {
+    ShmConfig {
+        prefix: prefix.to_owned(),
+        camera: SliceServiceConfig { subscriber_max_borrowed: 2, ..SliceServiceConfig::camera_frames() },
+        ..ShmConfig::default()
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The live pipeline
+// ---------------------------------------------------------------------------------------
+
+/// What the detector thread notes per frame (nanoseconds since the run's epoch).
+struct Record {
+    frame_id: u64,
+    ready_ns: u64,
+    held_ns: u64,
+    pre: Duration,
+    release: Duration,
+    inf: Duration,
+    post: Duration,
+    handoff: Duration,
+    skipped: u64,
+    candidates: u32,
+    detections: usize,
+    message_bytes: usize,
+}
+
+fn ns(d: Duration) -> u64 {
+    d.as_nanos().min(u128::from(u64::MAX)) as u64
+}
+
+fn us32(d: Duration) -> u32 {
+    d.as_micros().min(u128::from(u32::MAX)) as u32
+}
+
+fn stage(s: &Samples) -> Value {
+    let mut v = s.summary();
+    v["max_us"] = json!(round3(s.quantile_us(1.0)));
+    v
+}
+
+/// One live run; returns its JSON and the figures the targets need.
+struct LiveResult {
+    json: Value,
+    overhead_p99_us: f64,
+    processing_p99_us: f64,
+    skipped: u64,
+    transport: Samples,
+}
+
+/// `detector` (loaded with `threads` intra-op threads) fed by `transport` at `rate_hz`, for `LIVE`.
+fn live(
+    detector: &mut Detector,
+    threads: u32,
+    frames: &[Vec<u8>],
+    transport: Transport,
+    rate_hz: f64,
+    shm: &(ShmNode, String),
+) -> LiveResult {
+    let (camera, source) = match transport {
+        Transport::Shm => {
+            let cfg = shm_config(&shm.1);
+            let sub = ImageSubscriber::camera(&shm.0, &cfg).expect("subscriber");
+            let publisher = ImagePublisher::camera(&shm.0, &cfg).expect("publisher");
+            (Camera::Shm(publisher), Frames::Shm(sub))
+        }
+        Transport::Copy => {
+            let (tx, rx) = mpsc::channel();
+            (Camera::Copy(tx), Frames::Copy(rx))
+        }
+    };
+    let published = (LIVE.as_secs_f64() * rate_hz).round() as u64;
+    let period = Duration::from_secs_f64(1.0 / rate_hz);
+    let model_id = detector.model().hash_id();
+    let epoch = Instant::now();
+    let done = AtomicBool::new(false);
+    let (link_tx, link_rx) = mpsc::sync_channel::<Vec<u8>>(LINK_CAPACITY);
+
+    let (times, late, records, link_dropped, link_received) = std::thread::scope(|s| {
+        let done = &done;
+        // The camera: sleep until the tick, write the frame, send it.
+        let producer = s.spawn(move || {
+            let mut times = Vec::with_capacity(published as usize);
+            let mut late = Samples::with_capacity(published as usize);
+            let start = Instant::now();
+            for i in 0..published {
+                let due = start + period.mul_f64(i as f64);
+                if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(wait);
+                }
+                late.push(Instant::now().saturating_duration_since(due));
+                let capture = ns(epoch.elapsed());
+                let header = ImageHeader {
+                    frame_id: i,
+                    capture_time_ns: capture,
+                    width: WIDTH,
+                    height: HEIGHT,
+                    stride: WIDTH * 3,
+                    pixel_format: PixelFormat::Rgb8 as u32,
+                    ..ImageHeader::default()
+                };
+                let write = camera.publish(header, &frames[i as usize % RING]);
+                times.push((capture, ns(epoch.elapsed()), write));
+            }
+            done.store(true, Ordering::Release);
+            drop(camera);
+            (times, late)
+        });
+        // The link: drains the channel (decoding each message as a check).
+        let link = s.spawn(move || {
+            let mut n = 0u64;
+            for bytes in link_rx {
+                let msg: FrameDetections = decode(&bytes).expect("a FrameDetections");
+                std::hint::black_box(msg);
+                n += 1;
+            }
+            n
+        });
+        // The detector.
+        let det = s.spawn(move || {
+            let mut records = Vec::new();
+            let mut last: Option<u64> = None;
+            let mut dets = Vec::new();
+            let mut dropped = 0u64;
+            loop {
+                let ready_ns = ns(epoch.elapsed());
+                let Some(frame) = source.newest(RECEIVE_WAIT) else {
+                    if done.load(Ordering::Acquire) {
+                        break;
+                    }
+                    continue;
+                };
+                let held_ns = ns(epoch.elapsed());
+                let t0 = Instant::now();
+                let h = frame.header();
+                let view = FrameRef {
+                    width: h.width,
+                    height: h.height,
+                    stride: h.stride,
+                    format: PixelFormat::Rgb8,
+                    bytes: frame.bytes(),
+                };
+                detector.preprocess(&view).expect("preprocess");
+                let t1 = Instant::now();
+                drop(frame);
+                let t2 = Instant::now();
+                detector.infer().expect("inference");
+                let t3 = Instant::now();
+                detector.postprocess_labelled(&mut dets).expect("postprocess");
+                let t4 = Instant::now();
+                let skipped = last.map_or(h.frame_id, |l| h.frame_id - l - 1);
+                last = Some(h.frame_id);
+                let msg = FrameDetections {
+                    frame_id: h.frame_id,
+                    capture_time_ns: h.capture_time_ns,
+                    frame_size: (h.width, h.height),
+                    model_id,
+                    skipped,
+                    times: StageTimes {
+                        preprocess_us: us32(t1 - t0),
+                        inference_us: us32(t3 - t2),
+                        postprocess_us: us32(t4 - t3),
+                    },
+                    candidates: detector.candidates() as u32,
+                    detections: std::mem::take(&mut dets),
+                };
+                let bytes = encode(&msg);
+                let message_bytes = bytes.len();
+                if link_tx.try_send(bytes).is_err() {
+                    dropped += 1;
+                }
+                let t5 = Instant::now();
+                records.push(Record {
+                    frame_id: h.frame_id,
+                    ready_ns,
+                    held_ns,
+                    pre: t1 - t0,
+                    release: t2 - t1,
+                    inf: t3 - t2,
+                    post: t4 - t3,
+                    handoff: t5 - t4,
+                    skipped,
+                    candidates: msg.candidates,
+                    detections: msg.detections.len(),
+                    message_bytes,
+                });
+                dets = msg.detections;
+                dets.clear();
+            }
+            drop(link_tx);
+            (records, dropped)
+        });
+        let (times, late) = producer.join().expect("camera thread");
+        let (records, dropped) = det.join().expect("detector thread");
+        let received = link.join().expect("link thread");
+        (times, late, records, dropped, received)
+    });
+
+    let measured: Vec<&Record> = records.iter().filter(|r| r.frame_id >= LIVE_WARMUP_FRAMES).collect();
+    let n = measured.len();
+    let mut st: BTreeMap<&str, Samples> = [
+        "transport",
+        "publish",
+        "publish_write",
+        "pickup",
+        "queue_wait",
+        "frame_age",
+        "preprocess",
+        "inference",
+        "postprocess",
+        "handoff",
+        "pipeline_overhead",
+        "processing",
+    ]
+    .into_iter()
+    .map(|k| (k, Samples::with_capacity(n)))
+    .collect();
+    let mut push = |k: &str, d: Duration| st.get_mut(k).expect("a stage").push(d);
+    for r in &measured {
+        let (capture, sent, write) = times[r.frame_id as usize];
+        // The frame waited for the busy detector from its send to the detector's next call
+        // (no wait when the detector was already waiting; it may then hold the sample
+        // before the camera's `send` returns, so `sent` is only an upper bound there).
+        let queue_wait = r.ready_ns.saturating_sub(sent);
+        let age = r.held_ns - capture;
+        let transport = Duration::from_nanos(age - queue_wait) + r.release;
+        push("transport", transport);
+        push("publish", Duration::from_nanos(sent - capture));
+        push("publish_write", write);
+        push("pickup", Duration::from_nanos(r.held_ns.saturating_sub(sent.max(r.ready_ns))));
+        push("queue_wait", Duration::from_nanos(queue_wait));
+        push("frame_age", Duration::from_nanos(age));
+        push("preprocess", r.pre);
+        push("inference", r.inf);
+        push("postprocess", r.post);
+        push("handoff", r.handoff);
+        push("pipeline_overhead", transport + r.pre + r.post + r.handoff);
+        push("processing", r.pre + r.release + r.inf + r.post + r.handoff);
+    }
+    let skipped: u64 = measured.iter().map(|r| r.skipped).sum();
+    let last_id = records.last().map_or(0, |r| r.frame_id);
+    let span_s = match (measured.first(), measured.last()) {
+        (Some(a), Some(b)) if n > 1 => (b.held_ns - a.held_ns) as f64 / 1e9,
+        _ => f64::NAN,
+    };
+    let mean = |f: &dyn Fn(&Record) -> f64| measured.iter().map(|r| f(r)).sum::<f64>() / n.max(1) as f64;
+    let stages: serde_json::Map<String, Value> = st.iter().map(|(k, s)| ((*k).to_owned(), stage(s))).collect();
+    let json = json!({
+        "transport": match transport { Transport::Shm => "iceoryx2 zero copy", Transport::Copy => "to_vec + std mpsc" },
+        "rate_hz": rate_hz,
+        "intra_threads": threads,
+        "stages": stages,
+        "frames": {
+            "published": published,
+            "warmup_excluded": records.len() - n,
+            "processed": n,
+            "skipped": skipped,
+            "skipped_fraction": round3(skipped as f64 / (n as u64 + skipped).max(1) as f64),
+            "unprocessed_at_end": published.saturating_sub(last_id + 1),
+            "link_received": link_received,
+            "link_dropped": link_dropped,
+        },
+        "sustained_hz": round3((n.saturating_sub(1)) as f64 / span_s),
+        "camera_late_p99_us": round3(late.quantile_us(0.99)),
+        "candidates_mean": round3(mean(&|r| f64::from(r.candidates))),
+        "detections_mean": round3(mean(&|r| r.detections as f64)),
+        "message_bytes_mean": round3(mean(&|r| r.message_bytes as f64)),
+    });
+    LiveResult {
+        overhead_p99_us: st["pipeline_overhead"].quantile_us(0.99),
+        processing_p99_us: st["processing"].quantile_us(0.99),
+        skipped,
+        transport: st.remove("transport").expect("a stage"),
+        json,
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Offline pass and the Python baseline
+// ---------------------------------------------------------------------------------------
+
+/// Our three stages over the same frames in a plain loop, as the Python script runs them.
+#[derive(Default)]
+struct Offline {
+    pre: Samples,
+    inf: Samples,
+    post: Samples,
+    pre_post: Samples,
+    detections: usize,
+}
+
+impl Offline {
+    /// One pass: the ring `OFFLINE_REPEAT` times, the first `OFFLINE_WARMUP` frames not
+    /// measured (the script's `--repeat` and `--warmup`). The benchmark pools a pass before
+    /// and one after the script, so that a noisy spell of the machine weighs on both alike.
+    fn pass(&mut self, detector: &mut Detector, frames: &[Vec<u8>]) {
+        let mut dets = Vec::new();
+        for i in 0..RING * OFFLINE_REPEAT {
+            let frame = FrameRef {
+                width: WIDTH,
+                height: HEIGHT,
+                stride: WIDTH * 3,
+                format: PixelFormat::Rgb8,
+                bytes: &frames[i % RING],
+            };
+            dets.clear();
+            let t0 = Instant::now();
+            detector.preprocess(&frame).expect("preprocess");
+            let t1 = Instant::now();
+            detector.infer().expect("inference");
+            let t2 = Instant::now();
+            detector.postprocess_labelled(&mut dets).expect("postprocess");
+            let t3 = Instant::now();
+            if i >= OFFLINE_WARMUP {
+                self.pre.push(t1 - t0);
+                self.inf.push(t2 - t1);
+                self.post.push(t3 - t2);
+                self.pre_post.push((t1 - t0) + (t3 - t2));
+                self.detections += dets.len();
+            }
+        }
+    }
+
+    fn json(&self) -> Value {
+        json!({
+            "frames": self.pre.len(),
+            "preprocess": stage(&self.pre),
+            "inference": stage(&self.inf),
+            "postprocess": stage(&self.post),
+            "pre_post": stage(&self.pre_post),
+            "detections_mean": round3(self.detections as f64 / self.pre.len().max(1) as f64),
+        })
+    }
+}
+
+fn python() -> PathBuf {
+    std::env::var_os("GLIDE_PYTHON").map_or_else(|| root().join(".venv/bin/python"), PathBuf::from)
+}
+
+/// The Python script's summary line (its stage figures are milliseconds), with the OpenCV
+/// thread count it logged added as `cv2_threads`.
+fn python_baseline(frames_file: &Path, model: &Path) -> Value {
+    let py = python();
+    if !py.is_file() {
+        setup_missing(&format!("the Python interpreter {} is missing", py.display()));
+    }
+    let out = Command::new(&py)
+        .arg(root().join("bench/python/detect_baseline.py"))
+        .arg("--frames")
+        .arg(frames_file)
+        .args(["--width", &WIDTH.to_string(), "--height", &HEIGHT.to_string(), "--count", &RING.to_string()])
+        .arg("--model")
+        .arg(model)
+        .args(["--threads", &THREADS.to_string(), "--score", "0.25", "--iou", "0.7", "--max-det", "300"])
+        .args(["--warmup", &OFFLINE_WARMUP.to_string(), "--repeat", &OFFLINE_REPEAT.to_string()])
+        .output()
+        .unwrap_or_else(|e| panic!("running {}: {e}", py.display()));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for line in stderr.lines() {
+        eprintln!("  {line}");
+    }
+    if !out.status.success() {
+        setup_missing(&format!("bench/python/detect_baseline.py failed ({})", out.status));
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+    let mut v: Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("the Python script printed {line:?}: {e}"));
+    let cv2_threads = stderr
+        .split("cv2_threads=")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse::<u32>().ok());
+    v["cv2_threads"] = json!(cv2_threads);
+    v
+}
+
+fn py_us(v: &Value, stage: &str, q: &str) -> f64 {
+    v[stage][q].as_f64().unwrap_or(f64::NAN) * 1000.0
+}
+
+// ---------------------------------------------------------------------------------------
+
+fn load(model: &Path, threads: u32) -> Detector {
+    let cfg =
+        DetectionConfig { enabled: true, model: model.to_path_buf(), intra_threads: threads, ..Default::default() };
+    let classes: BTreeMap<String, Label> = glide_detection::obstacle_classes();
+    let mut d = Detector::load(&cfg, &classes).unwrap_or_else(|e| setup_missing(&e.to_string()));
+    d.warm_up(WARMUP_RUNS).expect("warm-up");
+    d
+}
+
+fn main() {
+    let root = root();
+    let models: Vec<(u32, PathBuf)> =
+        [640u32, 320].into_iter().map(|s| (s, root.join(format!("models/yolo11n-{s}.onnx")))).collect();
+    for (_, m) in &models {
+        if !m.is_file() {
+            setup_missing(&format!("the model {} is missing", m.display()));
+        }
+    }
+    let probe = DetectionConfig { enabled: true, model: models[0].1.clone(), ..Default::default() };
+    match glide_detection::engine::library_path(&probe) {
+        Ok(p) if p.is_file() => {}
+        Ok(p) => setup_missing(&format!("the ONNX Runtime library {} is missing", p.display())),
+        Err(e) => setup_missing(&e.to_string()),
+    }
+
+    let frames = synthetic_frames();
+    let frames_file = FramesFile::write(&frames);
+    let prefix = format!("glide/bench-{}/detection", std::process::id());
+    let node = ShmNode::open("glide-bench-detection", Duration::from_millis(500)).expect("iceoryx2 node");
+    let mut run = 0;
+    let mut service = || {
+        run += 1;
+        (node.clone(), format!("{prefix}/{run}"))
+    };
+
+    let mut results = serde_json::Map::new();
+    let mut model_info = serde_json::Map::new();
+    let mut overhead_640 = f64::NAN;
+    let (mut pre_post_ok, mut inference_ok) = (true, true);
+    let mut pre_post_ratios = serde_json::Map::new();
+    let mut inference_ratios = serde_json::Map::new();
+    let mut skip_target = json!(null);
+    let mut python_versions = json!(null);
+
+    for (size, model) in &models {
+        let key = format!("input_{size}");
+        eprintln!("detection bench: model {} ({size} px)", model.display());
+        let mut detector = load(model, THREADS);
+        let m = detector.model();
+        assert_eq!(m.input_size, *size, "{} is not a {size} px model", model.display());
+        model_info.insert(
+            size.to_string(),
+            json!({
+                "file": model.strip_prefix(&root).unwrap_or(model).display().to_string(),
+                "sha256_12": m.sha256.get(..12).unwrap_or(""),
+                "hash_id": format!("{:016x}", m.hash_id()),
+                "classes": m.names.len(),
+                "provider": detector.provider().as_str(),
+            }),
+        );
+
+        // Same frames, same loop: ours, then the Python script.
+        let mut off = Offline::default();
+        off.pass(&mut detector, &frames);
+        let py = python_baseline(&frames_file.0, model);
+        off.pass(&mut detector, &frames);
+        python_versions = json!({
+            "onnxruntime": py["onnxruntime"], "opencv": py["opencv"], "numpy": py["numpy"],
+            "nms": py["nms"], "cv2_threads": py["cv2_threads"],
+        });
+        let pp50 = py_us(&py, "pre_post_ms", "p50") / off.pre_post.quantile_us(0.5);
+        let pp99 = py_us(&py, "pre_post_ms", "p99") / off.pre_post.quantile_us(0.99);
+        let inf = off.inf.quantile_us(0.5) / py_us(&py, "inference_ms", "p50");
+        pre_post_ok &= pp50 >= PYTHON_SPEEDUP_TARGET && pp99 >= PYTHON_SPEEDUP_TARGET;
+        inference_ok &= inf <= 1.0 + INFERENCE_TOLERANCE;
+        pre_post_ratios.insert(size.to_string(), json!({ "p50": round3(pp50), "p99": round3(pp99) }));
+        inference_ratios.insert(size.to_string(), json!(round3(inf)));
+
+        // Live at 30 Hz: zero copy, then the copying baseline.
+        let shm = live(&mut detector, THREADS, &frames, Transport::Shm, RATE_HZ, &service());
+        let copy = live(&mut detector, THREADS, &frames, Transport::Copy, RATE_HZ, &service());
+        let mut entry = json!({
+            "live_shm": shm.json,
+            "live_copy": copy.json,
+            "transport_speedup_vs_copy": {
+                "p50": round3(copy.transport.quantile_us(0.5) / shm.transport.quantile_us(0.5)),
+                "p99": round3(copy.transport.quantile_us(0.99) / shm.transport.quantile_us(0.99)),
+            },
+            "offline": off.json(),
+            "python": {
+                "frames": py["frames"],
+                "preprocess_ms": py["preprocess_ms"],
+                "inference_ms": py["inference_ms"],
+                "postprocess_ms": py["postprocess_ms"],
+                "pre_post_ms": py["pre_post_ms"],
+                "detections_mean": py["detections_mean"],
+            },
+            "python_pre_post_over_ours": { "p50": round3(pp50), "p99": round3(pp99) },
+            "ours_inference_p50_over_python": round3(inf),
+        });
+        if *size == 640 {
+            overhead_640 = shm.overhead_p99_us;
+        }
+        if *size == 320 {
+            // The thread count where the 320 model's per-frame p99 fits 30 ms; 15 Hz if it skips.
+            let (mut threads, mut chosen) = (THREADS, shm);
+            if chosen.processing_p99_us >= FRAME_BUDGET_US {
+                let mut two = load(model, 2);
+                let r = live(&mut two, 2, &frames, Transport::Shm, RATE_HZ, &service());
+                entry["live_shm_2_threads"] = r.json.clone();
+                (threads, chosen) = (2, r);
+                detector = two;
+            }
+            let mut slow = json!(null);
+            if chosen.skipped > 0 {
+                let r = live(&mut detector, threads, &frames, Transport::Shm, SLOW_RATE_HZ, &service());
+                entry["live_shm_15hz"] = r.json;
+                slow = json!({ "skipped": r.skipped, "processing_p99_us": round3(r.processing_p99_us) });
+            }
+            skip_target = json!({
+                "met": chosen.skipped == 0 && chosen.processing_p99_us < FRAME_BUDGET_US,
+                "intra_threads": threads,
+                "rate_hz": RATE_HZ,
+                "skipped": chosen.skipped,
+                "processing_p99_us": round3(chosen.processing_p99_us),
+                "ran_15hz": !slow.is_null(),
+                "at_15hz": slow,
+            });
+        }
+        results.insert(key, entry);
+    }
+
+    results.insert("models".into(), Value::Object(model_info));
+    results.insert(
+        "config".into(),
+        json!({
+            "frame": [WIDTH, HEIGHT],
+            "pixel_format": "rgb8",
+            "ring_frames": RING,
+            "live_s": LIVE.as_secs_f64(),
+            "live_warmup_frames": LIVE_WARMUP_FRAMES,
+            "offline_frames": RING * OFFLINE_REPEAT - OFFLINE_WARMUP,
+            "intra_threads": THREADS,
+            "link_capacity": LINK_CAPACITY,
+            "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
+            "onnxruntime_rust": glide_detection::engine::runtime_version(),
+            "python": python_versions,
+        }),
+    );
+    results.insert(
+        "targets".into(),
+        json!({
+            "pipeline_overhead_p99_le_2ms_640": {
+                "met": overhead_640 <= OVERHEAD_TARGET_US,
+                "p99_us": round3(overhead_640),
+                "limit_us": OVERHEAD_TARGET_US,
+            },
+            "pre_post_5x_python": {
+                "met": pre_post_ok,
+                "min": PYTHON_SPEEDUP_TARGET,
+                "ratios": pre_post_ratios,
+            },
+            "inference_within_5pct_of_python": {
+                "met": inference_ok,
+                "max": 1.0 + INFERENCE_TOLERANCE,
+                "ours_p50_over_python_p50": inference_ratios,
+            },
+            "no_skips_320_30hz": skip_target,
+        }),
+    );
+    drop(frames_file);
+    print_summary("detection", Value::Object(results));
+}
