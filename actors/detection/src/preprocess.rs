@@ -1,5 +1,7 @@
 //! Frame → model input: letterbox with a SIMD resize into a reused canvas, then RGB, /255,
-//! NCHW `f32`. Nothing is allocated per frame once the frame size is known.
+//! NCHW `f32`. Nothing of ours is allocated per frame once the frame size is known;
+//! `fast_image_resize` recomputes its filter coefficients on every call (small allocations,
+//! counted by the `no_alloc` test).
 
 use fast_image_resize::images::{CroppedImageMut, Image, ImageRef};
 use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
