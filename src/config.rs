@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 use glide_autopilot::AutopilotConfig;
 use glide_detection::DetectionConfig;
 use glide_drive_by_wire::DriveByWireConfig;
+use glide_geolocation::calibration::CameraConfig;
+use glide_geolocation::GeolocationConfig;
 use glide_heartbeat::HeartbeatConfig;
 use glide_mapping::MappingConfig;
 use glide_ordering::OrderingConfig;
@@ -80,6 +82,12 @@ pub(crate) struct VehicleConfig {
     /// UAVs: the detector on the camera's frames (ONNX Runtime, in its own process).
     #[serde(default)]
     pub(crate) detection: DetectionConfig,
+    /// UAVs: the camera's intrinsics and distortion (inline, or a ROS camera_info file).
+    #[serde(default)]
+    pub(crate) camera: CameraConfig,
+    /// UAVs: boxes in pixels → victims, obstacles and observed ground (mount, gates, consensus).
+    #[serde(default)]
+    pub(crate) geolocation: GeolocationConfig,
     /// The in-vehicle shared-memory transport (iceoryx2).
     #[serde(default)]
     pub(crate) shm: ShmConfig,
@@ -140,6 +148,7 @@ impl VehicleConfig {
             // The detector's files are relative to this file; its class map defaults to the role's.
             let dir = path.parent().unwrap_or(Path::new("."));
             cfg.detection = cfg.detection.clone().resolved(dir);
+            cfg.camera = cfg.camera.clone().resolved(dir);
             if cfg.detection.classes.is_empty() {
                 cfg.detection.classes = match cfg.role() {
                     Role::UavScout => glide_detection::obstacle_classes(),
@@ -191,6 +200,8 @@ impl Validate for VehicleConfig {
             !(self.detection.enabled && self.role() == Role::Ugv),
             "only the UAVs run a detector",
         );
+        v.section("camera", &self.camera);
+        v.section("geolocation", &self.geolocation);
         v.section("shm", &self.shm);
         v.section("live", &self.live);
         v.section("isolation", &self.isolation);
@@ -282,6 +293,8 @@ mod tests {
                 ..Default::default()
             };
             assert_eq!(cfg.detection, detection, "{file}");
+            assert_eq!(cfg.camera, CameraConfig::default(), "{file}");
+            assert_eq!(cfg.geolocation, GeolocationConfig::default(), "{file}");
         }
     }
 

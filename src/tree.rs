@@ -24,6 +24,7 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
     const HEARTBEAT: &str = glide_heartbeat::shell::CHILD_NAME;
     const AUTOPILOT: &str = glide_autopilot::supervision::CHILD_NAME;
     const DETECTION: &str = glide_detection::host::CHILD_NAME;
+    const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
     match role {
         // `world` runs only under --simulate (the simulated vehicle and its sensors).
         Role::Ugv => &[
@@ -39,9 +40,9 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
             crate::inbox::CHILD_NAME,
         ],
         // `px4-sim` runs only under --simulate (the simulated PX4 and airframe).
-        // `detection` runs only when `[detection]` is enabled.
-        Role::UavSearch => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, DETECTION],
-        Role::UavScout => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, TASKS_CHILD, DETECTION],
+        // `geolocation` and `detection` run only when `[detection]` is enabled.
+        Role::UavSearch => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, GEOLOCATION, DETECTION],
+        Role::UavScout => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, TASKS_CHILD, GEOLOCATION, DETECTION],
     }
 }
 
@@ -97,7 +98,7 @@ pub(crate) fn build(
             ugv = Some((parts.peers, parts.progress));
         }
         Role::UavSearch | Role::UavScout => {
-            let mut parts = crate::uav::children(cfg, link.clone(), hardware, board.clone(), &readiness)?;
+            let mut parts = crate::uav::children(cfg, link.clone(), hardware, board.clone(), &readiness, boot_epoch)?;
             children.append(&mut parts.children);
             hooks.push(parts.hold.clone());
             uav = Some(parts);
@@ -139,8 +140,8 @@ mod tests {
             let t = build(&cfg, link, Hardware::Simulated, 1).unwrap();
             let paths = t.tree.registry().paths();
             assert_eq!(paths[1], format!("{name}/heartbeat"));
-            // Every child but `detection` (not enabled here).
-            let expected = child_names(role).len() - usize::from(role != Role::Ugv);
+            // Every child but `geolocation` and `detection` (not enabled here).
+            let expected = child_names(role).len() - 2 * usize::from(role != Role::Ugv);
             assert_eq!(paths.len(), 1 + expected);
         }
     }

@@ -8,6 +8,9 @@ use glide_autopilot::actor::{AutopilotHandle, AutopilotMsg};
 use glide_autopilot::hold::HoldPosition;
 use glide_autopilot::signing::KeyFileError;
 use glide_detection::actor::{DetectionArgs, DetectionSink};
+use glide_geolocation::actor::{GeoInput, GeolocationArgs, GeolocationMsg};
+use glide_geolocation::{BoxKind, PixelBox};
+use glide_messages::wire::ObstacleClass;
 use glide_messages::wire::WireMessage;
 use glide_messages::VehicleId;
 use glide_runtime::config::Role;
@@ -42,6 +45,8 @@ pub(crate) struct UavParts {
     pub(crate) hold: Arc<dyn SafeState>,
     /// The scout's task forwarder's peer, to bind once the tree exists.
     pub(crate) autopilot: Peer<AutopilotMsg>,
+    /// The detector's sink's peer, to bind once the tree exists.
+    pub(crate) geolocation: Peer<GeolocationMsg>,
 }
 
 /// Why the UAV's children cannot be declared.
@@ -53,12 +58,19 @@ pub(crate) enum UavError {
     /// The detector's child process.
     #[error("detection: {0}")]
     Detection(#[from] crate::isolation::IsolationError),
+    /// The camera's calibration.
+    #[error("camera: {0}")]
+    Camera(#[from] glide_geolocation::calibration::CalibrationError),
 }
 
 impl UavParts {
     /// Bind the late-bound peers.
     pub(crate) fn bind(&self, registry: &Registry) -> Result<(), LookupError> {
-        self.autopilot.bind(registry)
+        self.autopilot.bind(registry)?;
+        if registry.paths().iter().any(|p| p.ends_with(&format!("/{GEOLOCATION}"))) {
+            self.geolocation.bind(registry)?;
+        }
+        Ok(())
     }
 }
 
@@ -70,6 +82,7 @@ pub(crate) fn children(
     hardware: Hardware,
     board: StateBoard,
     readiness: &Readiness,
+    boot_epoch: u64,
 ) -> Result<UavParts, UavError> {
     let vehicle = link.vehicle();
     let handle = AutopilotHandle::new(cfg.autopilot.clone(), &cfg.fleet.datum)?;
@@ -83,31 +96,54 @@ pub(crate) fn children(
         children.push(px4);
     }
     children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone()));
-    children.push(state_child(handle, board));
+    children.push(state_child(handle.clone(), board));
     let autopilot = Peer::named(glide_autopilot::supervision::CHILD_NAME);
     if cfg.role() == Role::UavScout {
-        children.push(tasks_child(link, vehicle, autopilot.clone()));
+        children.push(tasks_child(link.clone(), vehicle, autopilot.clone()));
     }
+    let geolocation = Peer::named(GEOLOCATION);
     if cfg.detection.enabled {
-        children.push(detection_child(cfg, readiness)?);
+        let camera = cfg.camera.model()?;
+        children.push(glide_geolocation::actor::child(GeolocationArgs {
+            config: cfg.geolocation.clone(),
+            camera,
+            autopilot: handle,
+            link: link.clone(),
+            boot_epoch,
+            seq: Arc::new(std::sync::atomic::AtomicU64::new(0)),
+            counters: Default::default(),
+        }));
+        children.push(detection_child(cfg, readiness, geolocation.clone())?);
     }
-    Ok(UavParts { children, hold, autopilot })
+    Ok(UavParts { children, hold, autopilot, geolocation })
 }
+
+/// The geolocation child's name.
+const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
 
 /// How long after a failed model load the detector tries again.
 const DETECTION_RETRY: Duration = Duration::from_secs(30);
 
 /// `detection`: the detector in its own process, on the camera service's frames. Each
-/// frame's detections are counted by label here; georeferencing them is the next step of
-/// the role's flow.
-fn detection_child(cfg: &VehicleConfig, readiness: &Readiness) -> Result<ChildSpec, crate::isolation::IsolationError> {
+/// frame's boxes with a label go to geolocation: victims for the goal searcher, obstacles
+/// for the scout (the class map in `[detection.classes]` says which).
+fn detection_child(
+    cfg: &VehicleConfig,
+    readiness: &Readiness,
+    geolocation: Peer<GeolocationMsg>,
+) -> Result<ChildSpec, crate::isolation::IsolationError> {
     let name = glide_detection::host::CHILD_NAME;
     let process = crate::isolation::process_args(cfg, name)?.expect("the detector always runs in its own process");
     let labelled = Arc::new(std::sync::atomic::AtomicU64::new(0));
     let count = labelled.clone();
     let sink: DetectionSink = Arc::new(move |f: &glide_detection::FrameDetections| {
-        let n = f.detections.iter().filter(|d| d.label.is_some()).count() as u64;
-        count.fetch_add(n, std::sync::atomic::Ordering::Relaxed);
+        let boxes: Vec<_> = f.detections.iter().filter_map(geo_box).collect();
+        count.fetch_add(boxes.len() as u64, std::sync::atomic::Ordering::Relaxed);
+        geolocation.send(GeolocationMsg::Frame(GeoInput {
+            frame_id: f.frame_id,
+            capture_us: f.capture_time_ns / 1000,
+            boxes,
+        }));
     });
     let args = DetectionArgs {
         process,
@@ -118,6 +154,15 @@ fn detection_child(cfg: &VehicleConfig, readiness: &Readiness) -> Result<ChildSp
         retry: DETECTION_RETRY,
     };
     Ok(glide_detection::actor::child(args).with_counter("labelled", labelled))
+}
+
+/// A labelled detection as geolocation takes it (`None`: a class the vehicle ignores).
+fn geo_box(d: &glide_detection::LabelledDetection) -> Option<(PixelBox, ObstacleClass)> {
+    let kind = match d.label? {
+        glide_detection::Label::Victim => BoxKind::Victim,
+        glide_detection::Label::Obstacle => BoxKind::Obstacle,
+    };
+    Some((PixelBox { kind, score: d.score, bbox: d.bbox }, ObstacleClass::Other))
 }
 
 /// The scout's task forwarder: `ScoutTask`s for this vehicle from the link to the

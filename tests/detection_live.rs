@@ -56,13 +56,13 @@ impl Camera {
             let node = ShmNode::open("glide-test-camera", Duration::from_millis(500)).unwrap();
             let publisher = ImagePublisher::camera(&node, &cfg).unwrap();
             let img = frame();
-            let epoch = Instant::now();
             let mut id = 0;
             while !flag.load(Ordering::Relaxed) {
                 id += 1;
                 let header = ImageHeader {
                     frame_id: id,
-                    capture_time_ns: epoch.elapsed().as_nanos() as u64,
+                    // The host's CLOCK_MONOTONIC, as a camera stamps its frames.
+                    capture_time_ns: glide_autopilot::clock::monotonic_us() * 1000,
                     width: W,
                     height: H,
                     stride: W * 3,
@@ -163,6 +163,11 @@ fn frames_are_detected_in_a_child_process_that_is_restarted_after_a_crash() {
     assert_eq!(det["kind"], "process");
     // Red is a pedestrian: the search UAV's class map makes it its one victim per frame.
     assert!(det["counters"]["labelled"].as_u64().unwrap() >= 3, "{det}");
+    // Each frame's victim went on to geolocation (the simulated UAV stands on the ground, so
+    // the height gate or the missing telemetry drops it there).
+    let geo = &actor(&s, "uav-search/geolocation")["counters"];
+    let seen = ["frames", "dropped", "no_pose"].iter().map(|k| geo[k].as_u64().unwrap()).sum::<u64>();
+    assert!(seen >= 1, "{geo}");
     let text = std::fs::read_to_string(&log).unwrap();
     let (warm, ready) = (text.find("detector warm"), text.find("vehicle ready"));
     assert!(warm.is_some() && ready.is_some() && warm < ready, "ready only once warm:\n{text}");
@@ -177,7 +182,7 @@ fn frames_are_detected_in_a_child_process_that_is_restarted_after_a_crash() {
     let cause = det["last_failure"]["cause"].as_str().unwrap();
     assert!(cause.contains("SIGSEGV"), "the failure names the crash: {cause}");
     assert!(!crash.exists(), "the hook fired");
-    for other in ["uav-search/heartbeat", "uav-search/autopilot", "uav-search/state"] {
+    for other in ["uav-search/heartbeat", "uav-search/autopilot", "uav-search/state", "uav-search/geolocation"] {
         assert_eq!(actor(&s, other)["restarts"], 0, "{other} is untouched by the detector's crash");
     }
     stop(glide);

@@ -184,6 +184,11 @@ impl AutopilotCore {
         }
     }
 
+    /// The latest GPS_RAW_INT fix type (MAVLink `GPS_FIX_TYPE`), if one arrived.
+    pub fn gnss_fix_type(&self) -> Option<u8> {
+        self.latest.gnss.map(|(fix, _)| fix)
+    }
+
     /// The flight controller's state at `now_us`, for `glide status`.
     pub fn vehicle_state(&self, now_us: u64) -> VehicleState {
         let link = self.link_state(now_us);

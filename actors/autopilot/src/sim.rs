@@ -9,9 +9,10 @@
 //! toward the setpoint is the simulator's vehicle model, not this endpoint's.
 
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavDistanceSensor, MavMessage, MavModeFlag, MavParamType, MavResult, MavSensorOrientation,
-    MavState, MavType, ATTITUDE_QUATERNION_DATA, COMMAND_ACK_DATA, DISTANCE_SENSOR_DATA, GLOBAL_POSITION_INT_DATA,
-    GPS_GLOBAL_ORIGIN_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA, PARAM_VALUE_DATA, TIMESYNC_DATA,
+    GpsFixType, MavAutopilot, MavCmd, MavDistanceSensor, MavMessage, MavModeFlag, MavParamType, MavResult,
+    MavSensorOrientation, MavState, MavType, ATTITUDE_QUATERNION_DATA, COMMAND_ACK_DATA, DISTANCE_SENSOR_DATA,
+    GLOBAL_POSITION_INT_DATA, GPS_GLOBAL_ORIGIN_DATA, GPS_RAW_INT_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA,
+    PARAM_VALUE_DATA, TIMESYNC_DATA,
 };
 use mavlink::MavHeader;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -266,6 +267,19 @@ impl SimPx4 {
                 id: 0,
                 orientation: MavSensorOrientation::MAV_SENSOR_ROTATION_PITCH_270,
                 covariance: 0,
+            }),
+            // A simulated receiver with an RTK fixed solution (the simulated position is exact).
+            MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+                time_usec: u64::from(boot_ms) * 1000,
+                lat: (lat * 1e7).round() as i32,
+                lon: (lon * 1e7).round() as i32,
+                alt: (alt * 1e3).round() as i32,
+                eph: 70,
+                epv: 120,
+                vel: u16::MAX,
+                cog: u16::MAX,
+                fix_type: GpsFixType::GPS_FIX_TYPE_RTK_FIXED,
+                satellites_visible: 18,
             }),
             MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {
                 latitude: (olat * 1e7).round() as i32,

@@ -166,6 +166,7 @@ impl DetectionState {
         (self.args.sink)(&f);
         self.last = Some(f);
         self.state = "running";
+        self.error = None;
         self.publish();
     }
 }

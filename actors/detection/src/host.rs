@@ -84,7 +84,10 @@ impl DetectorHost {
             match camera.try_receive() {
                 Ok(Some(s)) => newest = Some(s),
                 Ok(None) => break,
-                Err(ShmReceiveError::BadHeader { .. }) => continue,
+                Err(e @ ShmReceiveError::BadHeader { .. }) => {
+                    tracing::warn!(error = %e, "dropped a camera sample whose header does not describe it");
+                    continue;
+                }
                 Err(e) => return Err(e.to_string()),
             }
         }

@@ -6,7 +6,10 @@
 //! - [`projection`]: the ray rotated through the camera mount and the attitude at the
 //!   frame's capture time, intersected with flat ground at the height above ground.
 //! - [`Geolocator`]: the core: the paper's gates (tilt, image centre, GNSS fix), 3-hit
-//!   consensus for victims ([`consensus`]), obstacle footprints and the observed ground.
+//!   consensus for victims ([`consensus`]), obstacle footprints and the observed ground;
+//!   [`wire`] turns its reports into the link's messages.
+//!
+//! `actor` (feature `shell`) is the supervised actor between the detector and the link.
 
 #![warn(missing_docs, unreachable_pub)]
 
@@ -15,6 +18,10 @@ mod config;
 pub mod consensus;
 mod geolocator;
 pub mod projection;
+pub mod wire;
+
+#[cfg(feature = "shell")]
+pub mod actor;
 
 pub use config::{GeolocationConfig, GnssFix};
 pub use geolocator::{BoxKind, Dropped, GeoCounters, GeoFrame, GeoReport, Geolocator, PixelBox};
