@@ -155,6 +155,11 @@ impl VehicleConfig {
                     _ => glide_detection::victim_classes(),
                 };
             }
+            // Without its own `shm.prefix`, a vehicle's services are `glide/<fleet>/<vehicle>`
+            // (two vehicles on one host never share one).
+            if cfg.shm.prefix == ShmConfig::default().prefix {
+                cfg.shm.prefix = ShmConfig::prefix_for(&cfg.fleet.name, &cfg.vehicle.name);
+            }
             let area = cfg.area();
             cfg.autopilot.offboard = cfg.autopilot.offboard.clone().fence_or_area(area.as_ref());
             Ok(())
@@ -296,6 +301,14 @@ mod tests {
             assert_eq!(cfg.camera, CameraConfig::default(), "{file}");
             assert_eq!(cfg.geolocation, GeolocationConfig::default(), "{file}");
         }
+    }
+
+    #[test]
+    fn the_shm_prefix_defaults_to_the_fleet_and_vehicle() {
+        let cfg = VehicleConfig::parse("[vehicle]\nname = \"uav-scout\"\n").unwrap();
+        assert_eq!(cfg.shm.prefix, format!("glide/{}/uav-scout", cfg.fleet.name));
+        let own = VehicleConfig::parse("[vehicle]\nname = \"uav-scout\"\n[shm]\nprefix = \"glide/x/y\"\n").unwrap();
+        assert_eq!(own.shm.prefix, "glide/x/y");
     }
 
     #[test]
