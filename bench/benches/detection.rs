@@ -4,8 +4,8 @@
 //! pushed into a bounded channel that a "link" thread drains.
 //!
 //! Three threads per live run: the camera (sleeps until each 1/30 s tick, writes the next of
-//! 8 distinct frames into a loan and sends it), the detector (drains the subscriber and takes
-//! the newest frame, counting the ones it skipped by `frame_id` gaps; pre-processes it in
+//! 8 distinct frames into a loan and sends it), the detector (takes the newest frame as the
+//! detector process does, releasing older ones unread, counting the ones it skipped by `frame_id` gaps; pre-processes it in
 //! place, drops the sample, infers, decodes, encodes and hands off) and the link. Per stage
 //! p50 / p99 / max:
 //!
@@ -20,9 +20,11 @@
 //!
 //! Beside it, in the same run: the same live pipeline with a copying transport (each frame
 //! `to_vec()`ed and sent through a std mpsc channel, the same transport stage measured that
-//! way); an offline pass of our three stages over the same 8 frames in a plain loop; and
-//! `bench/python/detect_baseline.py` (OpenCV + NumPy pre/post-processing, the onnxruntime
-//! package for inference, one intra-op thread) on the same frames, written to a temp file.
+//! way); and, in turn for `ROUNDS` rounds, our three stages over the same 8 frames in a
+//! plain loop and `bench/python/detect_baseline.py` (OpenCV + NumPy pre/post-processing,
+//! the onnxruntime package for inference, one intra-op thread) on the same frames, written
+//! to a temp file. Ratios against Python are the median of the rounds' ratios. Targets are
+//! reported as booleans, never asserted. Method: `bench/README.md`, section `detection`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -35,9 +37,7 @@ use glide_bench::{print_summary, round3, Samples};
 use glide_detection::protocol::{decode, encode};
 use glide_detection::{DetectionConfig, Detector, FrameDetections, FrameRef, Label, StageTimes};
 use glide_messages::shm::{ImageHeader, PixelFormat};
-use glide_runtime::shm::{
-    ImagePublisher, ImageSample, ImageSubscriber, ShmConfig, ShmNode, ShmReceiveError, SliceServiceConfig,
-};
+use glide_runtime::shm::{ImagePublisher, ImageSample, ImageSubscriber, ShmConfig, ShmNode, ShmReceiveError};
 use serde_json::{json, Value};
 
 const WIDTH: u32 = 1920;
@@ -57,8 +57,10 @@ const LIVE_WARMUP_FRAMES: u64 = 15;
 /// Inferences on a grey frame after loading a model.
 const WARMUP_RUNS: u32 = 3;
 /// The offline pass and the Python script: the ring cycled this often, the first few not measured.
-const OFFLINE_REPEAT: usize = 13;
+const OFFLINE_REPEAT: usize = 8;
 const OFFLINE_WARMUP: usize = 3;
+/// Ours and the Python script in turn, this many times each.
+const ROUNDS: usize = 3;
 /// Messages the link channel holds.
 const LINK_CAPACITY: usize = 8;
 /// How long the detector waits for a frame before checking whether the camera stopped.
@@ -181,7 +183,7 @@ enum Transport {
 type CopyMessage = (ImageHeader, Vec<u8>);
 
 enum Camera {
-    Shm(ImagePublisher),
+    Shm(Box<ImagePublisher>),
     Copy(mpsc::Sender<CopyMessage>),
 }
 
@@ -210,7 +212,7 @@ impl Camera {
 }
 
 enum Frames {
-    Shm(ImageSubscriber),
+    Shm(Box<ImageSubscriber>),
     Copy(mpsc::Receiver<CopyMessage>),
 }
 
@@ -241,10 +243,8 @@ impl Frames {
     fn newest(&self, wait: Duration) -> Option<Held> {
         match self {
             Frames::Shm(sub) => {
-                let mut newest = None;
-                while let Some(s) = sub.try_receive().expect("receive") {
-                    newest = Some(s);
-                }
+                // As the detector process does: the newest, holding one sample at a time.
+                let (newest, _) = sub.try_receive_newest().expect("receive");
                 newest
                     .or_else(|| match sub.receive_timeout(wait) {
                         Ok(s) => Some(s),
@@ -264,14 +264,9 @@ impl Frames {
     }
 }
 
-/// The camera service as `glide_runtime` sizes it, except that the subscriber may borrow 2
-/// samples: draining to the newest frame holds the one received while asking for the next.
+/// The camera service as a vehicle sizes it.
 fn shm_config(prefix: &str) -> ShmConfig {
-    ShmConfig {
-        prefix: prefix.to_owned(),
-        camera: SliceServiceConfig { subscriber_max_borrowed: 2, ..SliceServiceConfig::camera_frames() },
-        ..ShmConfig::default()
-    }
+    ShmConfig { prefix: prefix.to_owned(), ..ShmConfig::default() }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -312,6 +307,7 @@ fn stage(s: &Samples) -> Value {
 struct LiveResult {
     json: Value,
     overhead_p99_us: f64,
+    overhead_excl_write_p99_us: f64,
     processing_p99_us: f64,
     skipped: u64,
     transport: Samples,
@@ -331,7 +327,7 @@ fn live(
             let cfg = shm_config(&shm.1);
             let sub = ImageSubscriber::camera(&shm.0, &cfg).expect("subscriber");
             let publisher = ImagePublisher::camera(&shm.0, &cfg).expect("publisher");
-            (Camera::Shm(publisher), Frames::Shm(sub))
+            (Camera::Shm(Box::new(publisher)), Frames::Shm(Box::new(sub)))
         }
         Transport::Copy => {
             let (tx, rx) = mpsc::channel();
@@ -341,6 +337,7 @@ fn live(
     let published = (LIVE.as_secs_f64() * rate_hz).round() as u64;
     let period = Duration::from_secs_f64(1.0 / rate_hz);
     let model_id = detector.model().hash_id();
+    let meter = CpuMeter::now();
     let epoch = Instant::now();
     let done = AtomicBool::new(false);
     let (link_tx, link_rx) = mpsc::sync_channel::<Vec<u8>>(LINK_CAPACITY);
@@ -366,7 +363,6 @@ fn live(
                     height: HEIGHT,
                     stride: WIDTH * 3,
                     pixel_format: PixelFormat::Rgb8 as u32,
-                    ..ImageHeader::default()
                 };
                 let write = camera.publish(header, &frames[i as usize % RING]);
                 times.push((capture, ns(epoch.elapsed()), write));
@@ -469,6 +465,7 @@ fn live(
     let n = measured.len();
     let mut st: BTreeMap<&str, Samples> = [
         "transport",
+        "transport_excl_write",
         "publish",
         "publish_write",
         "pickup",
@@ -479,6 +476,7 @@ fn live(
         "postprocess",
         "handoff",
         "pipeline_overhead",
+        "pipeline_overhead_excl_write",
         "processing",
     ]
     .into_iter()
@@ -494,6 +492,7 @@ fn live(
         let age = r.held_ns - capture;
         let transport = Duration::from_nanos(age - queue_wait) + r.release;
         push("transport", transport);
+        push("transport_excl_write", transport.saturating_sub(write));
         push("publish", Duration::from_nanos(sent - capture));
         push("publish_write", write);
         push("pickup", Duration::from_nanos(r.held_ns.saturating_sub(sent.max(r.ready_ns))));
@@ -504,6 +503,7 @@ fn live(
         push("postprocess", r.post);
         push("handoff", r.handoff);
         push("pipeline_overhead", transport + r.pre + r.post + r.handoff);
+        push("pipeline_overhead_excl_write", transport.saturating_sub(write) + r.pre + r.post + r.handoff);
         push("processing", r.pre + r.release + r.inf + r.post + r.handoff);
     }
     let skipped: u64 = measured.iter().map(|r| r.skipped).sum();
@@ -529,14 +529,16 @@ fn live(
             "link_received": link_received,
             "link_dropped": link_dropped,
         },
-        "sustained_hz": round3((n.saturating_sub(1)) as f64 / span_s),
+        "sustained_hz": round3(n.saturating_sub(1) as f64 / span_s),
         "camera_late_p99_us": round3(late.quantile_us(0.99)),
+        "cpu_share_used_by_other_processes": meter.and_then(CpuMeter::others_since),
         "candidates_mean": round3(mean(&|r| f64::from(r.candidates))),
         "detections_mean": round3(mean(&|r| r.detections as f64)),
         "message_bytes_mean": round3(mean(&|r| r.message_bytes as f64)),
     });
     LiveResult {
         overhead_p99_us: st["pipeline_overhead"].quantile_us(0.99),
+        overhead_excl_write_p99_us: st["pipeline_overhead_excl_write"].quantile_us(0.99),
         processing_p99_us: st["processing"].quantile_us(0.99),
         skipped,
         transport: st.remove("transport").expect("a stage"),
@@ -548,20 +550,17 @@ fn live(
 // Offline pass and the Python baseline
 // ---------------------------------------------------------------------------------------
 
-/// Our three stages over the same frames in a plain loop, as the Python script runs them.
+/// Our three stages over the same frames in a plain loop, as the Python script runs them:
+/// (preprocess, inference, postprocess) per measured frame.
 #[derive(Default)]
 struct Offline {
-    pre: Samples,
-    inf: Samples,
-    post: Samples,
-    pre_post: Samples,
+    frames: Vec<[Duration; 3]>,
     detections: usize,
 }
 
 impl Offline {
     /// One pass: the ring `OFFLINE_REPEAT` times, the first `OFFLINE_WARMUP` frames not
-    /// measured (the script's `--repeat` and `--warmup`). The benchmark pools a pass before
-    /// and one after the script, so that a noisy spell of the machine weighs on both alike.
+    /// measured (the script's `--repeat` and `--warmup`).
     fn pass(&mut self, detector: &mut Detector, frames: &[Vec<u8>]) {
         let mut dets = Vec::new();
         for i in 0..RING * OFFLINE_REPEAT {
@@ -581,25 +580,47 @@ impl Offline {
             detector.postprocess_labelled(&mut dets).expect("postprocess");
             let t3 = Instant::now();
             if i >= OFFLINE_WARMUP {
-                self.pre.push(t1 - t0);
-                self.inf.push(t2 - t1);
-                self.post.push(t3 - t2);
-                self.pre_post.push((t1 - t0) + (t3 - t2));
+                self.frames.push([t1 - t0, t2 - t1, t3 - t2]);
                 self.detections += dets.len();
             }
         }
     }
 
+    fn absorb(&mut self, other: Offline) {
+        self.frames.extend(other.frames);
+        self.detections += other.detections;
+    }
+
+    fn samples(&self, f: impl Fn(&[Duration; 3]) -> Duration) -> Samples {
+        let mut s = Samples::with_capacity(self.frames.len());
+        self.frames.iter().for_each(|t| s.push(f(t)));
+        s
+    }
+
+    fn pre_post(&self) -> Samples {
+        self.samples(|t| t[0] + t[2])
+    }
+
+    fn inference(&self) -> Samples {
+        self.samples(|t| t[1])
+    }
+
     fn json(&self) -> Value {
         json!({
-            "frames": self.pre.len(),
-            "preprocess": stage(&self.pre),
-            "inference": stage(&self.inf),
-            "postprocess": stage(&self.post),
-            "pre_post": stage(&self.pre_post),
-            "detections_mean": round3(self.detections as f64 / self.pre.len().max(1) as f64),
+            "frames": self.frames.len(),
+            "preprocess": stage(&self.samples(|t| t[0])),
+            "inference": stage(&self.inference()),
+            "postprocess": stage(&self.samples(|t| t[2])),
+            "pre_post": stage(&self.pre_post()),
+            "detections_mean": round3(self.detections as f64 / self.frames.len().max(1) as f64),
         })
     }
+}
+
+/// The middle value (of an odd count; the upper middle of an even one).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
 fn python() -> PathBuf {
@@ -649,6 +670,39 @@ fn py_us(v: &Value, stage: &str, q: &str) -> f64 {
 
 // ---------------------------------------------------------------------------------------
 
+/// CPU time of the whole machine and of this process (with its waited-for children, the
+/// Python script), from `/proc`: what other processes took meanwhile shows how noisy a span
+/// was (on a 2-core machine a build beside the benchmark takes a core).
+#[derive(Clone, Copy)]
+struct CpuMeter {
+    busy: u64,
+    total: u64,
+    own: u64,
+}
+
+impl CpuMeter {
+    fn now() -> Option<Self> {
+        let stat = std::fs::read_to_string("/proc/stat").ok()?;
+        let cpu: Vec<u64> =
+            stat.lines().next()?.split_whitespace().skip(1).take(8).map(|v| v.parse().unwrap_or(0)).collect();
+        let [user, nice, system, idle, iowait, irq, softirq, steal] = cpu[..] else { return None };
+        let busy = user + nice + system + irq + softirq + steal;
+        let own_stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // Fields after the command name: state is field 3, utime..cstime are 14..17.
+        let rest: Vec<u64> =
+            own_stat.rsplit(')').next()?.split_whitespace().skip(11).take(4).map(|v| v.parse().unwrap_or(0)).collect();
+        Some(Self { busy, total: busy + idle + iowait, own: rest.iter().sum() })
+    }
+
+    /// The share of the machine's CPU capacity other processes used since `self` (0..1).
+    fn others_since(self) -> Option<f64> {
+        let now = Self::now()?;
+        let total = now.total.checked_sub(self.total).filter(|&t| t > 0)? as f64;
+        let others = (now.busy - self.busy).saturating_sub(now.own - self.own) as f64;
+        Some(round3(others / total))
+    }
+}
+
 fn load(model: &Path, threads: u32) -> Detector {
     let cfg =
         DetectionConfig { enabled: true, model: model.to_path_buf(), intra_threads: threads, ..Default::default() };
@@ -674,6 +728,7 @@ fn main() {
         Err(e) => setup_missing(&e.to_string()),
     }
 
+    let whole_run = CpuMeter::now();
     let frames = synthetic_frames();
     let frames_file = FramesFile::write(&frames);
     let prefix = format!("glide/bench-{}/detection", std::process::id());
@@ -686,7 +741,7 @@ fn main() {
 
     let mut results = serde_json::Map::new();
     let mut model_info = serde_json::Map::new();
-    let mut overhead_640 = f64::NAN;
+    let mut overhead_640 = (f64::NAN, f64::NAN);
     let (mut pre_post_ok, mut inference_ok) = (true, true);
     let mut pre_post_ratios = serde_json::Map::new();
     let mut inference_ratios = serde_json::Map::new();
@@ -710,18 +765,47 @@ fn main() {
             }),
         );
 
-        // Same frames, same loop: ours, then the Python script.
+        // Same frames, same loop: ours, then the Python script, in turn `ROUNDS` times (a
+        // noisy spell of the machine then weighs on both alike); each ratio is the median of
+        // the rounds' ratios.
         let mut off = Offline::default();
-        off.pass(&mut detector, &frames);
-        let py = python_baseline(&frames_file.0, model);
-        off.pass(&mut detector, &frames);
+        let (mut rounds, mut py_runs) = (Vec::new(), Vec::new());
+        let (mut r_pp50, mut r_pp99, mut r_inf) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..ROUNDS {
+            let meter = CpuMeter::now();
+            let mut ours = Offline::default();
+            ours.pass(&mut detector, &frames);
+            let py = python_baseline(&frames_file.0, model);
+            let (pre_post, inference) = (ours.pre_post(), ours.inference());
+            r_pp50.push(py_us(&py, "pre_post_ms", "p50") / pre_post.quantile_us(0.5));
+            r_pp99.push(py_us(&py, "pre_post_ms", "p99") / pre_post.quantile_us(0.99));
+            r_inf.push(inference.quantile_us(0.5) / py_us(&py, "inference_ms", "p50"));
+            rounds.push(json!({
+                "ours_pre_post_us": { "p50": round3(pre_post.quantile_us(0.5)), "p99": round3(pre_post.quantile_us(0.99)) },
+                "python_pre_post_us": { "p50": round3(py_us(&py, "pre_post_ms", "p50")), "p99": round3(py_us(&py, "pre_post_ms", "p99")) },
+                "ours_inference_p50_us": round3(inference.quantile_us(0.5)),
+                "python_inference_p50_us": round3(py_us(&py, "inference_ms", "p50")),
+                "cpu_share_used_by_other_processes": meter.and_then(CpuMeter::others_since),
+            }));
+            off.absorb(ours);
+            py_runs.push(py);
+        }
+        let py = &py_runs[0];
         python_versions = json!({
             "onnxruntime": py["onnxruntime"], "opencv": py["opencv"], "numpy": py["numpy"],
             "nms": py["nms"], "cv2_threads": py["cv2_threads"],
         });
-        let pp50 = py_us(&py, "pre_post_ms", "p50") / off.pre_post.quantile_us(0.5);
-        let pp99 = py_us(&py, "pre_post_ms", "p99") / off.pre_post.quantile_us(0.99);
-        let inf = off.inf.quantile_us(0.5) / py_us(&py, "inference_ms", "p50");
+        // The Python stages: each figure the median of the rounds', milliseconds.
+        let mut py_stages = serde_json::Map::new();
+        for stage in ["preprocess_ms", "inference_ms", "postprocess_ms", "pre_post_ms"] {
+            let of =
+                |q: &str| json!(median(py_runs.iter().map(|p| p[stage][q].as_f64().unwrap_or(f64::NAN)).collect()));
+            py_stages.insert(stage.into(), json!({ "p50": of("p50"), "p99": of("p99"), "max": of("max") }));
+        }
+        py_stages
+            .insert("frames".into(), json!(py_runs.iter().map(|p| p["frames"].as_u64().unwrap_or(0)).sum::<u64>()));
+        py_stages.insert("detections_mean".into(), py["detections_mean"].clone());
+        let (pp50, pp99, inf) = (median(r_pp50), median(r_pp99), median(r_inf));
         pre_post_ok &= pp50 >= PYTHON_SPEEDUP_TARGET && pp99 >= PYTHON_SPEEDUP_TARGET;
         inference_ok &= inf <= 1.0 + INFERENCE_TOLERANCE;
         pre_post_ratios.insert(size.to_string(), json!({ "p50": round3(pp50), "p99": round3(pp99) }));
@@ -738,29 +822,29 @@ fn main() {
                 "p99": round3(copy.transport.quantile_us(0.99) / shm.transport.quantile_us(0.99)),
             },
             "offline": off.json(),
-            "python": {
-                "frames": py["frames"],
-                "preprocess_ms": py["preprocess_ms"],
-                "inference_ms": py["inference_ms"],
-                "postprocess_ms": py["postprocess_ms"],
-                "pre_post_ms": py["pre_post_ms"],
-                "detections_mean": py["detections_mean"],
-            },
+            "python": py_stages,
+            "rounds": rounds,
             "python_pre_post_over_ours": { "p50": round3(pp50), "p99": round3(pp99) },
             "ours_inference_p50_over_python": round3(inf),
         });
         if *size == 640 {
-            overhead_640 = shm.overhead_p99_us;
+            overhead_640 = (shm.overhead_p99_us, shm.overhead_excl_write_p99_us);
         }
         if *size == 320 {
-            // The thread count where the 320 model's per-frame p99 fits 30 ms; 15 Hz if it skips.
+            // 1 intra-op thread; 2 as well when 1 misses the 30 ms p99, and the better of the
+            // two is judged. At 15 Hz too when that one skips frames at 30 Hz.
+            let one_p99 = shm.processing_p99_us;
             let (mut threads, mut chosen) = (THREADS, shm);
-            if chosen.processing_p99_us >= FRAME_BUDGET_US {
+            let mut two_p99 = json!(null);
+            if one_p99 >= FRAME_BUDGET_US {
                 let mut two = load(model, 2);
                 let r = live(&mut two, 2, &frames, Transport::Shm, RATE_HZ, &service());
                 entry["live_shm_2_threads"] = r.json.clone();
-                (threads, chosen) = (2, r);
-                detector = two;
+                two_p99 = json!(round3(r.processing_p99_us));
+                if r.processing_p99_us < chosen.processing_p99_us {
+                    (threads, chosen) = (2, r);
+                    detector = two;
+                }
             }
             let mut slow = json!(null);
             if chosen.skipped > 0 {
@@ -769,11 +853,14 @@ fn main() {
                 slow = json!({ "skipped": r.skipped, "processing_p99_us": round3(r.processing_p99_us) });
             }
             skip_target = json!({
-                "met": chosen.skipped == 0 && chosen.processing_p99_us < FRAME_BUDGET_US,
+                "met": chosen.skipped == 0,
                 "intra_threads": threads,
                 "rate_hz": RATE_HZ,
                 "skipped": chosen.skipped,
                 "processing_p99_us": round3(chosen.processing_p99_us),
+                "processing_p99_under_30ms": chosen.processing_p99_us < FRAME_BUDGET_US,
+                "processing_p99_us_1_thread": round3(one_p99),
+                "processing_p99_us_2_threads": two_p99,
                 "ran_15hz": !slow.is_null(),
                 "at_15hz": slow,
             });
@@ -790,11 +877,13 @@ fn main() {
             "ring_frames": RING,
             "live_s": LIVE.as_secs_f64(),
             "live_warmup_frames": LIVE_WARMUP_FRAMES,
-            "offline_frames": RING * OFFLINE_REPEAT - OFFLINE_WARMUP,
+            "offline_frames_per_round": RING * OFFLINE_REPEAT - OFFLINE_WARMUP,
+            "rounds": ROUNDS,
             "intra_threads": THREADS,
             "link_capacity": LINK_CAPACITY,
             "cores": std::thread::available_parallelism().map_or(0, |n| n.get()),
             "onnxruntime_rust": glide_detection::engine::runtime_version(),
+            "cpu_share_used_by_other_processes": whole_run.and_then(CpuMeter::others_since),
             "python": python_versions,
         }),
     );
@@ -802,9 +891,11 @@ fn main() {
         "targets".into(),
         json!({
             "pipeline_overhead_p99_le_2ms_640": {
-                "met": overhead_640 <= OVERHEAD_TARGET_US,
-                "p99_us": round3(overhead_640),
+                "met": overhead_640.0 <= OVERHEAD_TARGET_US,
+                "p99_us": round3(overhead_640.0),
                 "limit_us": OVERHEAD_TARGET_US,
+                "met_excl_frame_write": overhead_640.1 <= OVERHEAD_TARGET_US,
+                "p99_us_excl_frame_write": round3(overhead_640.1),
             },
             "pre_post_5x_python": {
                 "met": pre_post_ok,

@@ -13,6 +13,7 @@
 
 pub mod ablation;
 pub mod boundaries;
+pub mod camera;
 pub mod config;
 pub mod drive;
 pub mod fleet_link;

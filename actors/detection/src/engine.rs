@@ -164,7 +164,7 @@ impl Engine {
             |e: &dyn std::fmt::Display| EngineError::Session { path: path.clone(), reason: e.to_string() };
         let builder = || -> Result<_, EngineError> {
             Session::builder(env)
-                .and_then(|b| Ok(b.with_optimization_level(GraphOptimizationLevel::Level3)?))
+                .and_then(|b| Ok(b.with_optimization_level(GraphOptimizationLevel::All)?))
                 .and_then(|b| Ok(b.with_intra_threads(cfg.intra_threads as usize)?))
                 .and_then(|b| Ok(b.with_inter_threads(1)?))
                 .and_then(|b| Ok(b.with_parallel_execution(false)?))

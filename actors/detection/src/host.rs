@@ -77,20 +77,9 @@ impl DetectorHost {
         if self.detector.is_none() {
             return Err("detection before the model was loaded".into());
         }
-        // The newest frame: drain what is queued, keep the last.
+        // The newest frame: release what is queued before it, holding one sample at a time.
         let camera = self.camera()?;
-        let mut newest = None;
-        loop {
-            match camera.try_receive() {
-                Ok(Some(s)) => newest = Some(s),
-                Ok(None) => break,
-                Err(e @ ShmReceiveError::BadHeader { .. }) => {
-                    tracing::warn!(error = %e, "dropped a camera sample whose header does not describe it");
-                    continue;
-                }
-                Err(e) => return Err(e.to_string()),
-            }
-        }
+        let (newest, _) = camera.try_receive_newest().map_err(|e| e.to_string())?;
         let sample = match newest {
             Some(s) => s,
             None => match camera.receive_timeout(wait) {

@@ -1,9 +1,10 @@
-//! Frame → model input: letterbox with a SIMD resize into a reused canvas, then RGB, /255,
-//! NCHW `f32`. Nothing of ours is allocated per frame once the frame size is known;
+//! Frame → model input: letterbox with a SIMD resize into a reused buffer, then RGB, /255,
+//! NCHW `f32` written into the scaled frame's region of the input (the grey border is
+//! written once per output buffer and frame size). Nothing of ours is allocated per frame once the frame size is known;
 //! `fast_image_resize` recomputes its filter coefficients on every call (small allocations,
 //! counted by the `no_alloc` test).
 
-use fast_image_resize::images::{CroppedImageMut, Image, ImageRef};
+use fast_image_resize::images::{Image, ImageRef};
 use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
 use glide_messages::shm::PixelFormat;
 
@@ -60,11 +61,14 @@ pub struct Preprocessor {
     size: u32,
     resizer: Resizer,
     options: ResizeOptions,
-    /// `size x size` RGB8, padding already grey.
-    canvas: Vec<u8>,
+    /// The frame scaled to its region of the input, RGB8, tightly packed.
+    scaled: Vec<u8>,
     /// Tightly packed copy of a frame whose rows are padded (only used for such frames).
     packed: Vec<u8>,
     letterbox: Option<Letterbox>,
+    /// The output buffer (address) and letterbox whose padding was last written: the grey
+    /// border is written only when either changes.
+    padded: Option<(usize, Letterbox)>,
 }
 
 impl std::fmt::Debug for Preprocessor {
@@ -81,9 +85,10 @@ impl Preprocessor {
             size,
             resizer: Resizer::new(),
             options: ResizeOptions::new().resize_alg(ResizeAlg::Interpolation(FilterType::Bilinear)),
-            canvas: vec![PAD_VALUE; size as usize * size as usize * 3],
+            scaled: Vec::new(),
             packed: Vec::new(),
             letterbox: None,
+            padded: None,
         }
     }
 
@@ -114,10 +119,7 @@ impl Preprocessor {
             });
         }
         assert_eq!(out.len(), 3 * self.size as usize * self.size as usize, "the input buffer is the model's");
-        if self.letterbox != Some(lb) {
-            self.canvas.fill(PAD_VALUE);
-            self.letterbox = Some(lb);
-        }
+        self.letterbox = Some(lb);
         let src = if frame.stride as usize == row {
             &frame.bytes[..row * h as usize]
         } else {
@@ -128,50 +130,55 @@ impl Preprocessor {
             }
             &self.packed[..]
         };
-        resize_into(&mut self.resizer, &self.options, &mut self.canvas, self.size, src, lb)?;
-        to_planes(&self.canvas, out, swap);
+        let scaled = if lb.scaled == lb.frame {
+            src
+        } else {
+            self.scaled.resize(lb.scaled.0 as usize * lb.scaled.1 as usize * 3, 0);
+            resize(&mut self.resizer, &self.options, src, lb, &mut self.scaled)?;
+            &self.scaled[..]
+        };
+        let key = (out.as_ptr() as usize, lb);
+        if self.padded != Some(key) {
+            out.fill(f32::from(PAD_VALUE) / 255.0);
+            self.padded = Some(key);
+        }
+        to_planes(scaled, lb, self.size as usize, out, swap);
         Ok(lb)
     }
 }
 
-/// Resize `src` (tightly packed RGB8, the frame of `lb`) into its region of `canvas`.
-fn resize_into(
+/// Resize `src` (tightly packed RGB8, the frame of `lb`) to the scaled size, into `dst`.
+fn resize(
     resizer: &mut Resizer,
     options: &ResizeOptions,
-    canvas: &mut [u8],
-    size: u32,
     src: &[u8],
     lb: Letterbox,
+    dst: &mut [u8],
 ) -> Result<(), PreprocessError> {
-    let (w, h) = lb.frame;
-    if lb.scaled == lb.frame {
-        // Same size: copy the rows into place.
-        let row = w as usize * 3;
-        for r in 0..h as usize {
-            let at = ((r + lb.pad.1 as usize) * size as usize + lb.pad.0 as usize) * 3;
-            canvas[at..at + row].copy_from_slice(&src[r * row..(r + 1) * row]);
-        }
-        return Ok(());
-    }
     let err = |e: &dyn std::fmt::Display| PreprocessError::Resize(e.to_string());
-    let src = ImageRef::new(w, h, src, PixelType::U8x3).map_err(|e| err(&e))?;
-    let mut canvas = Image::from_slice_u8(size, size, canvas, PixelType::U8x3).map_err(|e| err(&e))?;
-    let mut dst =
-        CroppedImageMut::new(&mut canvas, lb.pad.0, lb.pad.1, lb.scaled.0, lb.scaled.1).map_err(|e| err(&e))?;
+    let src = ImageRef::new(lb.frame.0, lb.frame.1, src, PixelType::U8x3).map_err(|e| err(&e))?;
+    let mut dst = Image::from_slice_u8(lb.scaled.0, lb.scaled.1, dst, PixelType::U8x3).map_err(|e| err(&e))?;
     resizer.resize(&src, &mut dst, options).map_err(|e| err(&e))
 }
 
-/// Interleaved RGB8 (or BGR8 with `swap`) → three f32 planes in R, G, B order, /255.
-fn to_planes(rgb: &[u8], out: &mut [f32], swap: bool) {
-    let n = rgb.len() / 3;
+/// The scaled frame (RGB8, or BGR8 with `swap`) into its region of the three f32 planes
+/// (R, G, B order, /255) of a `size x size` input. (The zipped iterators carry no bounds
+/// checks, so the loop compiles to straight SIMD-friendly code.)
+fn to_planes(scaled: &[u8], lb: Letterbox, size: usize, out: &mut [f32], swap: bool) {
+    let n = size * size;
     let (r, rest) = out.split_at_mut(n);
     let (g, b) = rest.split_at_mut(n);
     let (r, b) = if swap { (b, r) } else { (r, b) };
+    let (sw, sh) = (lb.scaled.0 as usize, lb.scaled.1 as usize);
     const SCALE: f32 = 1.0 / 255.0;
-    for (i, px) in rgb.chunks_exact(3).enumerate() {
-        r[i] = f32::from(px[0]) * SCALE;
-        g[i] = f32::from(px[1]) * SCALE;
-        b[i] = f32::from(px[2]) * SCALE;
+    for (y, src_row) in scaled.chunks_exact(sw * 3).take(sh).enumerate() {
+        let at = (y + lb.pad.1 as usize) * size + lb.pad.0 as usize;
+        let (r, g, b) = (&mut r[at..at + sw], &mut g[at..at + sw], &mut b[at..at + sw]);
+        for (((px, r), g), b) in src_row.chunks_exact(3).zip(r.iter_mut()).zip(g.iter_mut()).zip(b.iter_mut()) {
+            *r = f32::from(px[0]) * SCALE;
+            *g = f32::from(px[1]) * SCALE;
+            *b = f32::from(px[2]) * SCALE;
+        }
     }
 }
 

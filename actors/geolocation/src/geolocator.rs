@@ -24,8 +24,15 @@ pub struct PixelBox {
     pub kind: BoxKind,
     /// Detector score, 0..1.
     pub score: f32,
-    /// (x1, y1, x2, y2), frame pixels.
+    /// (x1, y1, x2, y2), frame pixels in the detector's convention: pixel edges at whole
+    /// numbers, the frame spanning 0..width (the camera model puts the top-left pixel's
+    /// centre at 0, 0: half a pixel apart, converted here).
     pub bbox: [f32; 4],
+}
+
+/// A detector's edge coordinate as the camera model's (pixel centres at whole numbers).
+fn to_centre_convention(edge: f64) -> f64 {
+    edge - 0.5
 }
 
 /// One frame for geolocation.
@@ -167,11 +174,13 @@ impl Geolocator {
         2.0 * (attitude * attitude + height * height + gnss * gnss).sqrt()
     }
 
+    /// Whether (u, v) (centre convention) lies in the central region of the image.
     fn inside_centre(&self, u: f64, v: f64) -> bool {
         let i = &self.projector.camera().intrinsics;
         let (w, h) = (f64::from(i.width), f64::from(i.height));
         let f = self.config.centre_fraction;
-        (u - w / 2.0).abs() <= f * w / 2.0 && (v - h / 2.0).abs() <= f * h / 2.0
+        let (mu, mv) = ((w - 1.0) / 2.0, (h - 1.0) / 2.0);
+        (u - mu).abs() <= f * w / 2.0 && (v - mv).abs() <= f * h / 2.0
     }
 
     fn ground(&self, frame: &GeoFrame<'_>, u: f64, v: f64) -> Option<(Point2, f64)> {
@@ -194,7 +203,7 @@ impl Geolocator {
         }
         self.counters.frames += 1;
         for b in frame.boxes {
-            let [x1, y1, x2, y2] = b.bbox.map(f64::from);
+            let [x1, y1, x2, y2] = b.bbox.map(|v| to_centre_convention(f64::from(v)));
             let (cu, cv) = ((x1 + x2) / 2.0, (y1 + y2) / 2.0);
             if !self.inside_centre(cu, cv) {
                 self.counters.off_centre += 1;
@@ -237,8 +246,10 @@ impl Geolocator {
         let i = &self.projector.camera().intrinsics;
         let (w, h) = (f64::from(i.width), f64::from(i.height));
         let f = self.config.centre_fraction;
-        let (mx, my) = (w * (1.0 - f) / 2.0, h * (1.0 - f) / 2.0);
-        let view = [(mx, h - my), (w - mx, h - my), (w - mx, my), (mx, my)];
+        // The central region's corners: pixel edges, in the centre convention.
+        let (mx, my) = (w * (1.0 - f) / 2.0 - 0.5, h * (1.0 - f) / 2.0 - 0.5);
+        let (ex, ey) = (w - 1.0 - mx, h - 1.0 - my);
+        let view = [(mx, ey), (ex, ey), (ex, my), (mx, my)];
         if let Some(footprint) = self.polygon(frame, &view) {
             out.push(GeoReport::Observed { footprint, capture_us: frame.capture_us });
         }

@@ -176,14 +176,16 @@ fn obstacles_and_the_view_are_counter_clockwise_polygons() {
     let car = PixelBox { kind: BoxKind::Obstacle, score: 0.7, bbox: [320.0, 240.0, 352.0, 256.0] };
     g.on_frame(&frame(ned(0.0, 0.0, 90.0), GnssFix::RtkFixed, &[car], 0), &mut out).unwrap();
     let GeoReport::Obstacle { footprint, .. } = &out[0] else { panic!("{out:?}") };
-    // 32 x 16 px at 15 m / 320 px = 1.5 m by 0.75 m, south-east of the camera... facing
-    // east, image right is south and image down is west.
+    // 32 x 16 px at 15 m / 320 px = 1.5 m by 0.75 m. Facing east, image right is south and
+    // image down is west; the box's edges at u = 320, v = 256 are pixel centres 319.5, 255.5.
     let area = shoelace(footprint);
     assert!((area - 1.5 * 0.75).abs() < 1e-9, "{area}");
     let xs: Vec<f64> = footprint.iter().map(|p| p.x).collect();
     let ys: Vec<f64> = footprint.iter().map(|p| p.y).collect();
-    assert!((xs.iter().cloned().fold(f64::MAX, f64::min) - 9.25).abs() < 1e-9);
-    assert!((ys.iter().cloned().fold(f64::MIN, f64::max) - 20.0).abs() < 1e-9);
+    let west = 10.0 - (255.5 - 240.0) * H / 320.0;
+    let north = 20.0 - (319.5 - 320.0) * H / 320.0;
+    assert!((xs.iter().cloned().fold(f64::MAX, f64::min) - west).abs() < 1e-9);
+    assert!((ys.iter().cloned().fold(f64::MIN, f64::max) - north).abs() < 1e-9);
     let GeoReport::Observed { footprint, .. } = &out[1] else { panic!("{out:?}") };
     assert!(shoelace(footprint) > 0.0);
 }

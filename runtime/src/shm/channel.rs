@@ -281,6 +281,40 @@ impl<H: ShmHeader> SliceSubscriber<H> {
         Ok(Some(Received { sample }))
     }
 
+    /// Whether a sample is queued (so a consumer that wants only the newest can release the
+    /// one it holds and take the next without ever holding two).
+    pub fn has_samples(&self) -> Result<bool, ShmReceiveError> {
+        self.subscriber
+            .has_samples()
+            .map_err(|e| ShmReceiveError::Receive { service: self.service.clone(), detail: e.to_string() })
+    }
+
+    /// The newest queued sample, releasing the older ones unread; `None` when none is
+    /// queued. Holds at most one sample at a time, and returns how many it skipped.
+    pub fn try_receive_newest(&self) -> Result<(Option<Received<H>>, u64), ShmReceiveError> {
+        let mut skipped = 0;
+        loop {
+            let sample = match self.try_receive() {
+                Ok(s) => s,
+                Err(e @ ShmReceiveError::BadHeader { .. }) => {
+                    tracing::warn!(error = %e, "dropped a sample whose header does not describe it");
+                    if self.has_samples()? {
+                        continue;
+                    }
+                    return Ok((None, skipped));
+                }
+                Err(e) => return Err(e),
+            };
+            match sample {
+                Some(s) if self.has_samples()? => {
+                    drop(s);
+                    skipped += 1;
+                }
+                other => return Ok((other, skipped)),
+            }
+        }
+    }
+
     /// The next sample, sleeping on the event service for at most `timeout` (the thread
     /// blocks: use [`SliceSubscriber::into_async`] inside tokio).
     pub fn receive_timeout(&self, timeout: Duration) -> Result<Received<H>, ShmReceiveError> {
