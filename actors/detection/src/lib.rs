@@ -2,8 +2,10 @@
 //! Runtime, with the pre- and post-processing written here for speed.
 //!
 //! - [`Letterbox`] and [`Preprocessor`]: a frame (RGB8 / BGR8, read in place) letterboxed
-//!   into the model's square input (pad 114, one gain, padding split on both sides) with a
-//!   SIMD resize into a reused canvas, then RGB planes /255.
+//!   into the model's square input (pad 114, one gain, padding split on both sides) in one
+//!   pass: OpenCV's `INTER_LINEAR` sampling straight into the RGB planes /255. (A resize
+//!   crate — `fast_image_resize` — into an intermediate image, then a conversion pass, took
+//!   twice as long here and allocated its coefficient tables on every call.)
 //! - [`Decoder`]: the `[1, 4 + nc, N]` output → class-aware NMS → boxes in frame pixels.
 //! - [`Detector`]: the ONNX Runtime session ([`engine`]: the library loaded from a named
 //!   file, the execution provider with a CPU fallback) and the three stages.

@@ -1,11 +1,11 @@
-//! Frame → model input: letterbox with a SIMD resize into a reused buffer, then RGB, /255,
-//! NCHW `f32` written into the scaled frame's region of the input (the grey border is
-//! written once per output buffer and frame size). Nothing of ours is allocated per frame once the frame size is known;
-//! `fast_image_resize` recomputes its filter coefficients on every call (small allocations,
-//! counted by the `no_alloc` test).
+//! Frame → model input in one pass: the letterbox's bilinear resize with OpenCV's
+//! `INTER_LINEAR` sampling (what ultralytics trains and validates with), read straight from
+//! the frame (RGB8 or BGR8, any stride) and written as RGB planes /255 into the scaled
+//! frame's region of the NCHW `f32` input. Only the source rows and columns the filter
+//! samples are read (a third of each at 1080p → 640); the grey border is written once per
+//! output buffer and frame size; the sampling tables are rebuilt only when the frame size
+//! changes, so nothing is allocated per frame.
 
-use fast_image_resize::images::{Image, ImageRef};
-use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
 use glide_messages::shm::PixelFormat;
 
 use crate::letterbox::Letterbox;
@@ -51,45 +51,49 @@ pub enum PreprocessError {
         /// Bytes given.
         actual: usize,
     },
-    /// The resizer refused (never expected for a validated frame).
-    #[error("resize failed: {0}")]
-    Resize(String),
+}
+
+/// One output coordinate's two source samples: byte offsets (columns) or row indices
+/// (rows), and the second sample's weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Tap {
+    a: usize,
+    b: usize,
+    w: f32,
+}
+
+/// OpenCV's `INTER_LINEAR` taps for `dst` outputs over `src` inputs: the output's centre
+/// mapped back (`(d + 0.5) * src / dst - 0.5`), clamped at the borders. `unit` scales the
+/// indices (3 bytes a pixel for columns).
+fn taps(src: u32, dst: u32, unit: usize, out: &mut Vec<Tap>) {
+    out.clear();
+    let scale = f64::from(src) / f64::from(dst);
+    let last = src as usize - 1;
+    out.extend((0..dst).map(|d| {
+        let x = ((f64::from(d) + 0.5) * scale - 0.5).max(0.0);
+        let i = (x.floor() as usize).min(last);
+        let j = (i + 1).min(last);
+        let w = if i == last { 0.0 } else { (x - i as f64) as f32 };
+        Tap { a: i * unit, b: j * unit, w }
+    }));
 }
 
 /// The reused state of the pre-processing.
+#[derive(Debug)]
 pub struct Preprocessor {
     size: u32,
-    resizer: Resizer,
-    options: ResizeOptions,
-    /// The frame scaled to its region of the input, RGB8, tightly packed.
-    scaled: Vec<u8>,
-    /// Tightly packed copy of a frame whose rows are padded (only used for such frames).
-    packed: Vec<u8>,
+    /// The letterbox the tables are for.
     letterbox: Option<Letterbox>,
-    /// The output buffer (address) and letterbox whose padding was last written: the grey
-    /// border is written only when either changes.
+    columns: Vec<Tap>,
+    rows: Vec<Tap>,
+    /// The output buffer (address) and letterbox whose padding was last written.
     padded: Option<(usize, Letterbox)>,
 }
 
-impl std::fmt::Debug for Preprocessor {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Preprocessor").field("size", &self.size).field("letterbox", &self.letterbox).finish()
-    }
-}
-
 impl Preprocessor {
-    /// A pre-processor for a `size x size` model input. The resize is bilinear
-    /// interpolation (OpenCV's `INTER_LINEAR`, what ultralytics uses).
+    /// A pre-processor for a `size x size` model input.
     pub fn new(size: u32) -> Self {
-        Self {
-            size,
-            resizer: Resizer::new(),
-            options: ResizeOptions::new().resize_alg(ResizeAlg::Interpolation(FilterType::Bilinear)),
-            scaled: Vec::new(),
-            packed: Vec::new(),
-            letterbox: None,
-            padded: None,
-        }
+        Self { size, letterbox: None, columns: Vec::new(), rows: Vec::new(), padded: None }
     }
 
     /// The model input edge, pixels.
@@ -108,8 +112,9 @@ impl Preprocessor {
         let (w, h) = (frame.width, frame.height);
         let lb = Letterbox::new(w, h, self.size).ok_or(PreprocessError::Empty(w, h))?;
         let row = w as usize * 3;
-        let needed = (frame.stride as usize).max(row) * (h as usize - 1) + row;
-        if (frame.stride as usize) < row || frame.bytes.len() < needed {
+        let stride = frame.stride as usize;
+        let needed = stride.max(row) * (h as usize - 1) + row;
+        if stride < row || frame.bytes.len() < needed {
             return Err(PreprocessError::Size {
                 width: w,
                 height: h,
@@ -118,67 +123,54 @@ impl Preprocessor {
                 actual: frame.bytes.len(),
             });
         }
-        assert_eq!(out.len(), 3 * self.size as usize * self.size as usize, "the input buffer is the model's");
-        self.letterbox = Some(lb);
-        let src = if frame.stride as usize == row {
-            &frame.bytes[..row * h as usize]
-        } else {
-            self.packed.clear();
-            for r in 0..h as usize {
-                let start = r * frame.stride as usize;
-                self.packed.extend_from_slice(&frame.bytes[start..start + row]);
-            }
-            &self.packed[..]
-        };
-        let scaled = if lb.scaled == lb.frame {
-            src
-        } else {
-            self.scaled.resize(lb.scaled.0 as usize * lb.scaled.1 as usize * 3, 0);
-            resize(&mut self.resizer, &self.options, src, lb, &mut self.scaled)?;
-            &self.scaled[..]
-        };
+        let size = self.size as usize;
+        assert_eq!(out.len(), 3 * size * size, "the input buffer is the model's");
+        if self.letterbox != Some(lb) {
+            taps(w, lb.scaled.0, 3, &mut self.columns);
+            taps(h, lb.scaled.1, 1, &mut self.rows);
+            self.letterbox = Some(lb);
+        }
         let key = (out.as_ptr() as usize, lb);
         if self.padded != Some(key) {
             out.fill(f32::from(PAD_VALUE) / 255.0);
             self.padded = Some(key);
         }
-        to_planes(scaled, lb, self.size as usize, out, swap);
-        Ok(lb)
-    }
-}
-
-/// Resize `src` (tightly packed RGB8, the frame of `lb`) to the scaled size, into `dst`.
-fn resize(
-    resizer: &mut Resizer,
-    options: &ResizeOptions,
-    src: &[u8],
-    lb: Letterbox,
-    dst: &mut [u8],
-) -> Result<(), PreprocessError> {
-    let err = |e: &dyn std::fmt::Display| PreprocessError::Resize(e.to_string());
-    let src = ImageRef::new(lb.frame.0, lb.frame.1, src, PixelType::U8x3).map_err(|e| err(&e))?;
-    let mut dst = Image::from_slice_u8(lb.scaled.0, lb.scaled.1, dst, PixelType::U8x3).map_err(|e| err(&e))?;
-    resizer.resize(&src, &mut dst, options).map_err(|e| err(&e))
-}
-
-/// The scaled frame (RGB8, or BGR8 with `swap`) into its region of the three f32 planes
-/// (R, G, B order, /255) of a `size x size` input. (The zipped iterators carry no bounds
-/// checks, so the loop compiles to straight SIMD-friendly code.)
-fn to_planes(scaled: &[u8], lb: Letterbox, size: usize, out: &mut [f32], swap: bool) {
-    let n = size * size;
-    let (r, rest) = out.split_at_mut(n);
-    let (g, b) = rest.split_at_mut(n);
-    let (r, b) = if swap { (b, r) } else { (r, b) };
-    let (sw, sh) = (lb.scaled.0 as usize, lb.scaled.1 as usize);
-    const SCALE: f32 = 1.0 / 255.0;
-    for (y, src_row) in scaled.chunks_exact(sw * 3).take(sh).enumerate() {
-        let at = (y + lb.pad.1 as usize) * size + lb.pad.0 as usize;
-        let (r, g, b) = (&mut r[at..at + sw], &mut g[at..at + sw], &mut b[at..at + sw]);
-        for (((px, r), g), b) in src_row.chunks_exact(3).zip(r.iter_mut()).zip(g.iter_mut()).zip(b.iter_mut()) {
-            *r = f32::from(px[0]) * SCALE;
-            *g = f32::from(px[1]) * SCALE;
-            *b = f32::from(px[2]) * SCALE;
+        let n = size * size;
+        let (r, rest) = out.split_at_mut(n);
+        let (g, b) = rest.split_at_mut(n);
+        let (r, b) = if swap { (b, r) } else { (r, b) };
+        let sw = lb.scaled.0 as usize;
+        const SCALE: f32 = 1.0 / 255.0;
+        for (y, t) in self.rows.iter().enumerate() {
+            let top = &frame.bytes[t.a * stride..t.a * stride + row];
+            let at = (y + lb.pad.1 as usize) * size + lb.pad.0 as usize;
+            let (r, g, b) = (&mut r[at..at + sw], &mut g[at..at + sw], &mut b[at..at + sw]);
+            let planes = r.iter_mut().zip(g.iter_mut()).zip(b.iter_mut());
+            if t.w == 0.0 {
+                // A row the filter samples exactly (every row at an odd integer downscale).
+                for (((r, g), b), c) in planes.zip(&self.columns) {
+                    let px = |k: usize| {
+                        let (p, q) = (f32::from(top[c.a + k]), f32::from(top[c.b + k]));
+                        (p + (q - p) * c.w) * SCALE
+                    };
+                    (*r, *g, *b) = (px(0), px(1), px(2));
+                }
+            } else {
+                let bottom = &frame.bytes[t.b * stride..t.b * stride + row];
+                let wy = t.w;
+                for (((r, g), b), c) in planes.zip(&self.columns) {
+                    let px = |k: usize| {
+                        let (p, q) = (f32::from(top[c.a + k]), f32::from(top[c.b + k]));
+                        let (u, v) = (f32::from(bottom[c.a + k]), f32::from(bottom[c.b + k]));
+                        let upper = p + (q - p) * c.w;
+                        let lower = u + (v - u) * c.w;
+                        (upper + (lower - upper) * wy) * SCALE
+                    };
+                    (*r, *g, *b) = (px(0), px(1), px(2));
+                }
+            }
         }
+        Ok(lb)
     }
 }
 
@@ -222,6 +214,55 @@ mod tests {
         pre.run(&f, &mut out).unwrap();
         assert!((out[0] - 200.0 / 255.0).abs() < 1e-6, "R comes from the third byte of BGR");
         assert!((out[2 * 256 + 255] - 10.0 / 255.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_resize_samples_as_opencv_inter_linear_does() {
+        // 12 x 6 → 8 x 4 (scale 1.5), the reference from OpenCV 4.12's cv2.resize with
+        // INTER_LINEAR on the same pixels (it rounds to u8: within one level).
+        let (w, h) = (12u32, 6u32);
+        let mut img = vec![0u8; (w * h * 3) as usize];
+        for y in 0..h as usize {
+            for x in 0..w as usize {
+                for c in 0..3 {
+                    img[(y * w as usize + x) * 3 + c] = ((x * 37 + y * 59 + c * 13 + (x * y) % 7 * 11) % 256) as u8;
+                }
+            }
+        }
+        let red = [
+            [25, 84, 144, 156, 146, 48, 107, 167],
+            [117, 202, 80, 73, 122, 148, 185, 82],
+            [194, 97, 90, 142, 198, 201, 69, 120],
+            [95, 123, 175, 107, 82, 110, 137, 69],
+        ];
+        let blue = [
+            [51, 110, 154, 166, 172, 74, 133, 145],
+            [143, 84, 90, 83, 148, 174, 67, 60],
+            [124, 75, 116, 120, 160, 67, 95, 146],
+            [73, 149, 153, 37, 44, 120, 163, 95],
+        ];
+        let mut pre = Preprocessor::new(8);
+        let mut out = vec![0.0; 3 * 64];
+        let f = FrameRef { width: w, height: h, stride: w * 3, format: PixelFormat::Rgb8, bytes: &img };
+        let lb = pre.run(&f, &mut out).unwrap();
+        assert_eq!((lb.scaled, lb.pad), ((8, 4), (0, 2)));
+        for y in 0..4 {
+            for x in 0..8 {
+                let at = (y + 2) * 8 + x;
+                assert!((out[at] * 255.0 - red[y][x] as f32).abs() <= 1.0, "R ({x}, {y}): {}", out[at] * 255.0);
+                let b = out[128 + at] * 255.0;
+                assert!((b - blue[y][x] as f32).abs() <= 1.0, "B ({x}, {y}): {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn odd_integer_downscales_sample_single_pixels() {
+        let mut t = Vec::new();
+        taps(1920, 640, 3, &mut t);
+        assert!(t.iter().enumerate().all(|(d, t)| t.w == 0.0 && t.a == (3 * d + 1) * 3), "{:?}", &t[..3]);
+        taps(1280, 640, 1, &mut t);
+        assert!(t.iter().enumerate().all(|(d, t)| t.w == 0.5 && t.a == 2 * d), "{:?}", &t[..3]);
     }
 
     #[test]

@@ -1,9 +1,6 @@
-//! Pre- and post-processing allocate nothing of their own per frame once their buffers have
-//! grown to the frame and model sizes. The one exception is inside `fast_image_resize`,
-//! which recomputes its filter coefficients on every call (about a thousand small
-//! allocations for 1080p → 640); the test measures a bare resize call and requires the
-//! pre-processing to allocate exactly that and no more. (ONNX Runtime's allocations during
-//! inference are its arena's, not counted here.)
+//! Pre- and post-processing allocate nothing per frame once their tables and buffers have
+//! grown to the frame and model sizes: the global allocator's count is unchanged over many
+//! frames. (ONNX Runtime's allocations during inference are its arena's, not counted here.)
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -63,27 +60,11 @@ fn steady_state_frames_allocate_nothing() {
     for i in 0..3 {
         assert!(step(i) > 0);
     }
-    // What one bare resize of this frame into this region allocates.
-    let resize_allocs = {
-        use fast_image_resize::images::{CroppedImageMut, Image, ImageRef};
-        use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
-        let mut resizer = Resizer::new();
-        let options = ResizeOptions::new().resize_alg(ResizeAlg::Interpolation(FilterType::Bilinear));
-        let mut canvas = vec![0u8; (s * s * 3) as usize];
-        let src = ImageRef::new(w, h, &frames[0], PixelType::U8x3).unwrap();
-        let mut img = Image::from_slice_u8(s, s, &mut canvas, PixelType::U8x3).unwrap();
-        let mut dst = CroppedImageMut::new(&mut img, lb.pad.0, lb.pad.1, lb.scaled.0, lb.scaled.1).unwrap();
-        resizer.resize(&src, &mut dst, &options).unwrap();
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
-        resizer.resize(&src, &mut dst, &options).unwrap();
-        ALLOCATIONS.load(Ordering::Relaxed) - before
-    };
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for i in 0..30 {
         step(i);
     }
-    let allocs = ALLOCATIONS.load(Ordering::Relaxed) - before;
-    assert_eq!(allocs, 30 * resize_allocs, "30 frames allocate only what 30 bare resizes do ({resize_allocs} each)");
+    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed) - before, 0, "allocations in 30 steady-state frames");
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     for _ in 0..30 {
         decoder.run(&output, layout, &lb, &params).unwrap();
