@@ -195,11 +195,9 @@ fn rendered_victims_and_obstacles_come_back_where_they_are() {
     let (mut worst_frame, mut worst_victim) = (0.0f64, 0.0f64);
     // The detector's box centre minus the true victim's projection, pixels (mean).
     let (mut du, mut dv, mut n) = (0.0, 0.0, 0.0);
-    // Mean frame error as the core reads the box, and with the box read half a pixel up and
-    // left (the detector's boxes are pixel edges, x2 exclusive; the core's pixel coordinates
-    // put the top-left pixel's centre at 0): the diagnosis in the summary line.
-    let (mut sum_err, mut sum_shifted) = (0.0, 0.0);
-    eprintln!("yaw   roll  pitch  h     | frame error m | -0.5 px m | box centre - truth px | boxed px");
+    // Mean frame error.
+    let mut sum_err = 0.0;
+    eprintln!("yaw   roll  pitch  h     | frame error m | box centre - truth px | boxed px");
     for pass in passes() {
         let heading = pass.yaw_deg.to_radians();
         let w = world(heading);
@@ -225,20 +223,20 @@ fn rendered_victims_and_obstacles_come_back_where_they_are() {
             let victim_box = only(&boxes, BoxKind::Victim, &what);
             only(&boxes, BoxKind::Obstacle, &what);
 
-            // This frame's own ground point, through the core's projector.
+            // This frame's own ground point, through the core's projector: the detector's box
+            // is in pixel-edge coordinates, the projector's put the top-left pixel's centre
+            // at 0 (as the core converts them).
             let [x1, y1, x2, y2] = victim_box.bbox.map(f64::from);
-            let (cu, cv) = ((x1 + x2) / 2.0, (y1 + y2) / 2.0);
+            let (cu, cv) = ((x1 + x2) / 2.0 - 0.5, (y1 + y2) / 2.0 - 0.5);
             let cpose = camera_pose(&pose);
             let (g, _) = geo.projector().ground(cu, cv, &cpose).expect("the victim's ray meets the ground");
             assert!((g.z - GROUND_Z_M).abs() < 1e-9, "{what}: ground z {} for a plane at {GROUND_Z_M}", g.z);
             let err = Point2::new(g.x, g.y).distance(VICTIM);
-            let (s, _) = geo.projector().ground(cu - 0.5, cv - 0.5, &cpose).unwrap();
-            let shifted = Point2::new(s.x, s.y).distance(VICTIM);
-            (sum_err, sum_shifted) = (sum_err + err, sum_shifted + shifted);
+            sum_err += err;
             let (tu, tv) = camera::project(&cam, &pose, [VICTIM.x, VICTIM.y, GROUND_Z_M]).unwrap();
             (du, dv, n) = (du + cu - tu, dv + cv - tv, n + 1.0);
             eprintln!(
-                "{:>5} {roll:>5} {pitch:>5} {height:>5} | {err:>13.3} | {shifted:>9.3} | ({:+.2}, {:+.2})        | {boxed}",
+                "{:>5} {roll:>5} {pitch:>5} {height:>5} | {err:>13.3} | ({:+.2}, {:+.2})        | {boxed}",
                 pass.yaw_deg,
                 cu - tu,
                 cv - tv
@@ -304,11 +302,9 @@ fn rendered_victims_and_obstacles_come_back_where_they_are() {
         assert_eq!(geo.counters().frames, 3);
     }
     eprintln!(
-        "worst frame error {worst_frame:.3} m, worst reported victim {worst_victim:.3} m; mean frame error {:.3} m \
-         ({:.3} m with the box read 0.5 px up-left); mean detector box centre - true projection ({:+.3}, {:+.3}) px \
-         over {n} frames",
+        "worst frame error {worst_frame:.3} m, worst reported victim {worst_victim:.3} m; mean frame error {:.3} m; \
+         mean detector box centre - true projection ({:+.3}, {:+.3}) px over {n} frames",
         sum_err / n,
-        sum_shifted / n,
         du / n,
         dv / n
     );
