@@ -157,12 +157,12 @@ fn detection_child(
 }
 
 /// A labelled detection as geolocation takes it (`None`: a class the vehicle ignores).
-fn geo_box(d: &glide_detection::LabelledDetection) -> Option<(PixelBox, ObstacleClass)> {
+fn geo_box(d: &glide_detection::LabelledDetection) -> Option<PixelBox> {
     let kind = match d.label? {
         glide_detection::Label::Victim => BoxKind::Victim,
-        glide_detection::Label::Obstacle => BoxKind::Obstacle,
+        glide_detection::Label::Obstacle => BoxKind::Obstacle(ObstacleClass::Other),
     };
-    Some((PixelBox { kind, score: d.score, bbox: d.bbox }, ObstacleClass::Other))
+    Some(PixelBox { kind, score: d.score, bbox: d.bbox })
 }
 
 /// The scout's task forwarder: `ScoutTask`s for this vehicle from the link to the

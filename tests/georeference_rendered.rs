@@ -25,6 +25,7 @@ use glide_geolocation::{
 };
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::shm::PixelFormat;
+use glide_messages::wire::ObstacleClass;
 use glide_sim::camera::{self, RenderCamera, TruePose};
 use glide_sim::geometry::{self, Aabb};
 use glide_sim::World;
@@ -116,7 +117,7 @@ fn camera_pose(p: &TruePose) -> CameraPose {
 fn kind(class: u16) -> Option<BoxKind> {
     match class {
         0 => Some(BoxKind::Victim),
-        1 => Some(BoxKind::Obstacle),
+        1 => Some(BoxKind::Obstacle(ObstacleClass::Vehicle)),
         _ => None,
     }
 }
@@ -221,7 +222,7 @@ fn rendered_victims_and_obstacles_come_back_where_they_are() {
                 assert_eq!(boxed, 0, "{what}: a level camera sees image-aligned rectangles as they are");
             }
             let victim_box = only(&boxes, BoxKind::Victim, &what);
-            only(&boxes, BoxKind::Obstacle, &what);
+            only(&boxes, BoxKind::Obstacle(ObstacleClass::Vehicle), &what);
 
             // This frame's own ground point, through the core's projector: the detector's box
             // is in pixel-edge coordinates, the projector's put the top-left pixel's centre

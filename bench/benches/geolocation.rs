@@ -26,7 +26,7 @@ use glide_geolocation::{
 use glide_messages::frame::encode_frame;
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::shm::PixelFormat;
-use glide_messages::wire::{Meta, ObstacleClass};
+use glide_messages::wire::Meta;
 use glide_sim::camera::{render, RenderCamera, TruePose};
 use glide_sim::geometry::Aabb;
 use glide_sim::World;
@@ -157,7 +157,7 @@ fn latency() -> serde_json::Value {
         wire_s.time(|| {
             for r in reports.iter().filter(|r| matches!(r, GeoReport::Victim { .. })) {
                 let meta = Meta { seq: i as u64, ..Meta::default() };
-                encode_frame(&to_wire(r, meta, ObstacleClass::Other)).expect("a victim frames");
+                encode_frame(&to_wire(r, meta)).expect("a victim frames");
                 victims += 1;
             }
         });

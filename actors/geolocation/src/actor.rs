@@ -12,7 +12,7 @@ use std::time::SystemTime;
 
 use glide_autopilot::actor::AutopilotHandle;
 use glide_autopilot::clock::monotonic_us;
-use glide_messages::wire::{Meta, ObstacleClass};
+use glide_messages::wire::Meta;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{unix_us, ChildSpec, PanelBoard, RestartType};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
@@ -34,8 +34,8 @@ pub struct GeoInput {
     pub frame_id: u64,
     /// Capture time, microseconds of CLOCK_MONOTONIC (the camera's stamp).
     pub capture_us: u64,
-    /// The boxes, with what obstacles among them are.
-    pub boxes: Vec<(PixelBox, ObstacleClass)>,
+    /// The boxes.
+    pub boxes: Vec<PixelBox>,
 }
 
 /// Messages of the geolocation actor.
@@ -149,7 +149,6 @@ impl GeolocationState {
             return;
         };
         let fix = a.autopilot.inspect(|c| c.gnss_fix_type()).map_or(GnssFix::None, GnssFix::from_mavlink);
-        let boxes: Vec<PixelBox> = input.boxes.iter().map(|(b, _)| *b).collect();
         let frame = GeoFrame {
             capture_us: input.capture_us,
             pose: CameraPose {
@@ -159,7 +158,7 @@ impl GeolocationState {
             },
             height_from_range: pose.height_from_range,
             fix,
-            boxes: &boxes,
+            boxes: &input.boxes,
         };
         self.reports.clear();
         match self.core.on_frame(&frame, &mut self.reports) {
@@ -171,21 +170,13 @@ impl GeolocationState {
                 self.last_drop = Some(format!("frame {}: {why:?}", input.frame_id));
             }
         }
-        // Obstacles come out in box order; their classes follow the same order.
-        let mut classes = input.boxes.iter().filter(|(b, _)| b.kind == crate::BoxKind::Obstacle).map(|(_, c)| *c);
         let (now_us, now_unix) = (monotonic_us(), unix_us(SystemTime::now()));
         for r in &self.reports {
-            let class = match r {
-                GeoReport::Obstacle { .. } => classes.next().unwrap_or(ObstacleClass::Other),
-                GeoReport::Victim { .. } => {
-                    a.counters.victims.fetch_add(1, Ordering::Relaxed);
-                    ObstacleClass::Other
-                }
-                GeoReport::Observed { .. } => ObstacleClass::Other,
+            match r {
+                GeoReport::Victim { .. } => a.counters.victims.fetch_add(1, Ordering::Relaxed),
+                GeoReport::Obstacle { .. } => a.counters.obstacles.fetch_add(1, Ordering::Relaxed),
+                GeoReport::Observed { .. } => 0,
             };
-            if matches!(r, GeoReport::Obstacle { .. }) {
-                a.counters.obstacles.fetch_add(1, Ordering::Relaxed);
-            }
             let age_us = now_us.saturating_sub(capture_us(r));
             let meta = Meta {
                 source: a.link.vehicle(),
@@ -193,7 +184,7 @@ impl GeolocationState {
                 seq: a.seq.fetch_add(1, Ordering::Relaxed) + 1,
                 stamp_us: now_unix.saturating_sub(age_us),
             };
-            if let Err(e) = a.link.send(to_wire(r, meta, class)) {
+            if let Err(e) = a.link.send(to_wire(r, meta)) {
                 a.counters.link_refused.fetch_add(1, Ordering::Relaxed);
                 tracing::warn!(error = %e, "link refused a geolocation report");
             }

@@ -3,6 +3,7 @@
 //! out. A step function: no clock, no I/O.
 
 use glide_messages::geometry::Point2;
+use glide_messages::wire::ObstacleClass;
 
 use crate::config::{GeolocationConfig, GnssFix};
 use crate::consensus::{Consensus, Hit};
@@ -13,8 +14,8 @@ use crate::projection::{roll_pitch_deg, CameraPose, Projector};
 pub enum BoxKind {
     /// A person to rescue: its centre's ground point goes through consensus.
     Victim,
-    /// Something not traversable: its footprint is reported.
-    Obstacle,
+    /// Something not traversable, of this class: its footprint is reported.
+    Obstacle(ObstacleClass),
 }
 
 /// One detection in pixels.
@@ -70,6 +71,8 @@ pub enum GeoReport {
     Obstacle {
         /// ENU polygon.
         footprint: Vec<Point2>,
+        /// What it is.
+        class: ObstacleClass,
         /// Detector score.
         confidence: f32,
         /// Capture time.
@@ -228,13 +231,14 @@ impl Geolocator {
                         });
                     }
                 }
-                BoxKind::Obstacle => {
+                BoxKind::Obstacle(class) => {
                     // Image corners in the order that is counter-clockwise on the ground for
                     // a camera looking down (the image's y axis points the other way).
                     let corners = [(x1, y2), (x2, y2), (x2, y1), (x1, y1)];
                     match self.polygon(frame, &corners) {
                         Some(footprint) => out.push(GeoReport::Obstacle {
                             footprint,
+                            class,
                             confidence: b.score,
                             capture_us: frame.capture_us,
                         }),

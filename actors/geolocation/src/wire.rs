@@ -1,14 +1,14 @@
 //! Geolocation reports as the messages the link carries.
 
 use glide_messages::wire::{
-    Meta, ObjectClass, ObservedArea, ObstacleClass, ObstacleReport, VictimDetection, WireMessage, MAX_POLYGON_VERTICES,
+    Meta, ObjectClass, ObservedArea, ObstacleReport, VictimDetection, WireMessage, MAX_POLYGON_VERTICES,
 };
 
 use crate::geolocator::GeoReport;
 
 /// The wire message of `report`, headed by `meta` (sender, boot, sequence, capture time in
-/// UTC); obstacles are of `class`.
-pub fn to_wire(report: &GeoReport, meta: Meta, class: ObstacleClass) -> WireMessage {
+/// UTC).
+pub fn to_wire(report: &GeoReport, meta: Meta) -> WireMessage {
     match report {
         GeoReport::Victim { position, uncertainty_m, confidence, hits, .. } => {
             WireMessage::VictimDetection(VictimDetection {
@@ -20,10 +20,10 @@ pub fn to_wire(report: &GeoReport, meta: Meta, class: ObstacleClass) -> WireMess
                 hits: *hits,
             })
         }
-        GeoReport::Obstacle { footprint, confidence, .. } => WireMessage::ObstacleReport(ObstacleReport {
+        GeoReport::Obstacle { footprint, class, confidence, .. } => WireMessage::ObstacleReport(ObstacleReport {
             meta,
             footprint: footprint.iter().copied().take(MAX_POLYGON_VERTICES).collect(),
-            class,
+            class: *class,
             confidence: *confidence,
         }),
         GeoReport::Observed { footprint, .. } => WireMessage::ObservedArea(ObservedArea {

@@ -6,6 +6,7 @@ use glide_geolocation::{
     attitude_from_ned, roll_pitch_deg, BoxKind, CameraPose, Dropped, GeoFrame, GeoReport, GeolocationConfig,
     Geolocator, GnssFix, Mount, PixelBox, Projector,
 };
+use glide_messages::wire::ObstacleClass;
 use nalgebra::{UnitQuaternion, Vector3};
 
 const H: f64 = 15.0;
@@ -173,9 +174,11 @@ fn obstacles_and_the_view_are_counter_clockwise_polygons() {
     let mut g =
         Geolocator::new(GeolocationConfig::default(), Projector::new(camera(Distortion::None), &Mount::default()));
     let mut out = Vec::new();
-    let car = PixelBox { kind: BoxKind::Obstacle, score: 0.7, bbox: [320.0, 240.0, 352.0, 256.0] };
+    let car =
+        PixelBox { kind: BoxKind::Obstacle(ObstacleClass::Vehicle), score: 0.7, bbox: [320.0, 240.0, 352.0, 256.0] };
     g.on_frame(&frame(ned(0.0, 0.0, 90.0), GnssFix::RtkFixed, &[car], 0), &mut out).unwrap();
-    let GeoReport::Obstacle { footprint, .. } = &out[0] else { panic!("{out:?}") };
+    let GeoReport::Obstacle { footprint, class, .. } = &out[0] else { panic!("{out:?}") };
+    assert_eq!(*class, ObstacleClass::Vehicle);
     // 32 x 16 px at 15 m / 320 px = 1.5 m by 0.75 m. Facing east, image right is south and
     // image down is west; the box's edges at u = 320, v = 256 are pixel centres 319.5, 255.5.
     let area = shoelace(footprint);
