@@ -60,10 +60,12 @@ impl std::str::FromStr for Setting {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PerceptionMode {
-    /// The paper's simulation: perfect detection of everything in the 50 x 50 m footprint,
-    /// no latency, no attitude gate.
+    /// The paper's simulation: a stabilised nadir camera whose whole 50 x 50 m footprint is
+    /// used, every obstacle boxed, the true attitude and the telemetry position, no latency.
     Ideal,
-    /// Field-like: georegistration error, missed detections, latency, the attitude gate.
+    /// Field-like: the camera fixed to the airframe (it tilts as the scout accelerates, and
+    /// the 15° gate drops frames), attitude and GPS error, missed boxes, box noise, the
+    /// central region only, latency.
     Field,
 }
 
@@ -82,18 +84,20 @@ impl std::str::FromStr for PerceptionMode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FieldPerception {
-    /// 1σ attitude error of the scout's estimator, degrees.
+    /// 1σ roll and pitch error of the scout's attitude estimate, degrees (white per frame).
     pub attitude_sigma_deg: f64,
-    /// Ground displacement per degree of attitude error at the flight altitude, metres
-    /// (DESIGN.md §6: about 0.26 m at 15 m).
-    pub metres_per_degree: f64,
     /// 1σ horizontal GPS error per axis, metres.
     pub gps_sigma_m: f64,
     /// Correlation time of the GPS error, seconds (GPS error wanders slowly; it is not
     /// white from frame to frame).
     pub gps_correlation_s: f64,
-    /// Probability that an obstacle in the footprint is missed in one frame.
+    /// Probability that the detector misses one obstacle box in one frame.
     pub miss_probability: f64,
+    /// 1σ noise of each box edge, pixels.
+    pub box_sigma_px: f64,
+    /// Geolocation admits boxes whose centre lies in this central fraction of the image's
+    /// width and height; the reported observed ground is that region.
+    pub centre_fraction: f64,
     /// From capture to the report reaching the ground vehicle's map, seconds.
     pub latency_s: f64,
     /// Frames with roll or pitch above this are dropped, degrees (DESIGN.md §1).
@@ -104,30 +108,25 @@ impl Default for FieldPerception {
     fn default() -> Self {
         Self {
             attitude_sigma_deg: 1.0,
-            metres_per_degree: 0.26,
             gps_sigma_m: 0.5,
             gps_correlation_s: 30.0,
             miss_probability: 0.2,
+            box_sigma_px: 2.0,
+            centre_fraction: 0.9,
             latency_s: 0.5,
             attitude_gate_deg: 15.0,
         }
     }
 }
 
-impl FieldPerception {
-    /// The per-frame (white) georegistration σ from attitude error, metres.
-    pub fn attitude_sigma_m(&self) -> f64 {
-        self.attitude_sigma_deg * self.metres_per_degree
-    }
-}
-
 impl Validate for FieldPerception {
     fn validate(&self, v: &mut Validator) {
         v.range("attitude_sigma_deg", self.attitude_sigma_deg, 0.0, 20.0);
-        v.range("metres_per_degree", self.metres_per_degree, 0.0, 10.0);
         v.range("gps_sigma_m", self.gps_sigma_m, 0.0, 20.0);
         v.range("gps_correlation_s", self.gps_correlation_s, 0.01, 10_000.0);
         v.range("miss_probability", self.miss_probability, 0.0, 0.99);
+        v.range("box_sigma_px", self.box_sigma_px, 0.0, 100.0);
+        v.range("centre_fraction", self.centre_fraction, 0.01, 1.0);
         v.range("latency_s", self.latency_s, 0.0, 10.0);
         v.range("attitude_gate_deg", self.attitude_gate_deg, 1.0, 90.0);
     }
@@ -168,8 +167,15 @@ pub struct SimConfig {
     pub lidar_window_m: f64,
     /// LiDAR windows per second.
     pub lidar_rate_hz: f64,
-    /// Side of the scout camera's ground footprint, metres.
+    /// Side of the scout camera's ground footprint from its flight altitude when level,
+    /// metres: with the altitude, it sets the lens's field of view.
     pub footprint_m: f64,
+    /// The scout camera's image side, pixels (a square image).
+    pub camera_px: u32,
+    /// The obstacle detector's boxes: a box its piece of obstacle fills less of is split.
+    pub obstacle_box_fill: f64,
+    /// The obstacle detector's smallest box, metres on the ground from the flight altitude.
+    pub obstacle_box_min_m: f64,
     /// Scout camera frames (footprints) per second that reach the map.
     pub footprint_rate_hz: f64,
     /// Scout perception model.
@@ -198,6 +204,9 @@ impl Default for SimConfig {
             lidar_window_m: 10.0,
             lidar_rate_hz: 10.0,
             footprint_m: 50.0,
+            camera_px: 1000,
+            obstacle_box_fill: 0.75,
+            obstacle_box_min_m: 1.0,
             footprint_rate_hz: 2.0,
             perception: PerceptionMode::Ideal,
             permute_seed: None,
@@ -216,6 +225,9 @@ impl Validate for SimConfig {
         v.range("lidar_window_m", self.lidar_window_m, 2.0, 200.0);
         v.range("lidar_rate_hz", self.lidar_rate_hz, 0.1, 100.0);
         v.range("footprint_m", self.footprint_m, 1.0, 500.0);
+        v.range("camera_px", f64::from(self.camera_px), 16.0, 10_000.0);
+        v.range("obstacle_box_fill", self.obstacle_box_fill, 0.0, 1.0);
+        v.range("obstacle_box_min_m", self.obstacle_box_min_m, 0.05, 100.0);
         v.range("footprint_rate_hz", self.footprint_rate_hz, 0.1, 60.0);
         v.section("field", &self.field);
     }

@@ -4,7 +4,9 @@
 //!   ablation's procedural worlds with fixed parameters.
 //! - Simulated hardware: [`vehicle`] (kinematic bicycle model of the GEM e6 behind the
 //!   simulated PACMOD), [`scout`] (the terrain scout's airframe), [`sensors`] (the LiDAR
-//!   window and the scout camera's footprint, ideal or field-like).
+//!   window, the field model's georegistration error), [`aerial_detector`] (the pixel boxes
+//!   of the scout's obstacle detector, which the scout's geolocation core turns into
+//!   reports), [`camera`] (the rendered nadir camera).
 //! - [`mission`]: the lock-step mission loop that calls the same pure cores the actors wrap;
 //!   [`ablation`]: the paper's Table I; [`svg`]: the picture of a run; [`fleet_link`]: the
 //!   in-memory link between the simulated vehicles.
@@ -12,6 +14,7 @@
 #![warn(missing_docs, unreachable_pub)]
 
 pub mod ablation;
+pub mod aerial_detector;
 pub mod boundaries;
 pub mod camera;
 pub mod config;

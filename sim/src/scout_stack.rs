@@ -1,23 +1,34 @@
 //! The terrain scout in the lock-step loop: its autopilot bridge (the same
 //! [`glide_autopilot::AutopilotCore`] its actor wraps) talking MAVLink 2 bytes to the
 //! autopilot crate's simulated PX4, which hands the setpoints to the airframe model; its
-//! camera producing obstacle reports and footprints; its end of the fleet link.
+//! camera, whose obstacle boxes ([`crate::aerial_detector`], from the true pose) go through
+//! the vehicle's own geolocation core ([`glide_geolocation::Geolocator`], with the pose
+//! from the bridge's telemetry) into obstacle reports and observed footprints; its end of
+//! the fleet link.
 
 use std::collections::VecDeque;
 
 use glide_autopilot::sim::{SimPose, SimPx4, SimPx4Config};
 use glide_autopilot::{AutopilotConfig, AutopilotCore};
+use glide_geolocation::calibration::{CameraModel, Distortion, Intrinsics};
+use glide_geolocation::wire::to_wire;
+use glide_geolocation::{
+    BoxKind, CameraPose, Dropped, GeoFrame, GeoReport, GeolocationConfig, Geolocator, GnssFix, PixelBox, Projector,
+};
 use glide_messages::geometry::Point2;
-use glide_messages::wire::{Meta, WireMessage};
+use glide_messages::wire::{Meta, ObstacleClass, WireMessage};
 use glide_messages::VehicleId;
 use glide_params::Datum;
 use nalgebra::{UnitQuaternion, Vector3};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::aerial_detector::{obstacle_boxes, BoxModel, ObstacleBox};
+use crate::camera::{RenderCamera, TruePose};
 use crate::config::{PerceptionMode, SimConfig};
 use crate::fleet_link::{FleetHub, FleetLink, Inbox};
 use crate::scout::{ScoutLimits, ScoutModel};
-use crate::sensors::{aerial_frame, GeoregistrationError};
+use crate::sensors::{attitude_error, gauss, GeoregistrationError};
 use crate::World;
 
 /// Telemetry rounds per second from the simulated PX4.
@@ -28,8 +39,10 @@ const TELEMETRY_RATE_HZ: f64 = 10.0;
 pub struct CameraStats {
     /// Frames taken.
     pub frames: u64,
-    /// Frames dropped by the attitude gate.
+    /// Frames dropped by geolocation's attitude gate.
     pub gated: u64,
+    /// Obstacle boxes the detector gave.
+    pub boxes: u64,
     /// Obstacle reports sent.
     pub reports: u64,
 }
@@ -49,7 +62,12 @@ pub struct ScoutStack {
     next_frame_us: u64,
     last_frame_us: u64,
     frame_period_us: u64,
-    footprint_m: f64,
+    camera_model: RenderCamera,
+    box_model: BoxModel,
+    geolocator: Geolocator,
+    boxes: Vec<ObstacleBox>,
+    pixel_boxes: Vec<PixelBox>,
+    reports: Vec<GeoReport>,
     perception: PerceptionMode,
     field: crate::config::FieldPerception,
     georeg: Option<GeoregistrationError>,
@@ -89,6 +107,7 @@ impl ScoutStack {
         let model = ScoutModel::new(ScoutLimits::default(), [at.x, at.y, altitude_m]);
         let georeg = (cfg.perception == PerceptionMode::Field).then(|| GeoregistrationError::new(&cfg.field, rng));
         let frame_period_us = (1e6 / cfg.footprint_rate_hz).round() as u64;
+        let (camera_model, box_model, geolocator) = scout_camera(cfg, altitude_m);
         let mut s = Self {
             id,
             bridge,
@@ -100,7 +119,12 @@ impl ScoutStack {
             next_frame_us: 0,
             last_frame_us: 0,
             frame_period_us,
-            footprint_m: cfg.footprint_m,
+            camera_model,
+            box_model,
+            geolocator,
+            boxes: Vec::new(),
+            pixel_boxes: Vec::new(),
+            reports: Vec::new(),
             perception: cfg.perception,
             field: cfg.field.clone(),
             georeg,
@@ -113,16 +137,21 @@ impl ScoutStack {
         s
     }
 
-    fn publish_pose(&mut self) {
-        let m = &self.model;
-        // A multirotor accelerates by tilting its thrust toward the acceleration: rotate
-        // body-up toward it about the horizontal axis perpendicular to it.
-        let [ax, ay] = m.accel;
+    /// The airframe's true attitude, body FLU → ENU. A multirotor accelerates by tilting its
+    /// thrust toward the acceleration: body up is rotated toward it about the horizontal
+    /// axis perpendicular to it.
+    fn attitude(&self) -> UnitQuaternion<f64> {
+        let [ax, ay] = self.model.accel;
         let axis = Vector3::new(-ay, ax, 0.0);
-        let attitude = match nalgebra::Unit::try_new(axis, 1e-9) {
-            Some(axis) => UnitQuaternion::from_axis_angle(&axis, m.tilt_rad),
+        match nalgebra::Unit::try_new(axis, 1e-9) {
+            Some(axis) => UnitQuaternion::from_axis_angle(&axis, self.model.tilt_rad),
             None => UnitQuaternion::identity(),
-        };
+        }
+    }
+
+    fn publish_pose(&mut self) {
+        let attitude = self.attitude();
+        let m = &self.model;
         self.px4.set_pose(SimPose {
             position_enu_m: Vector3::from(m.position),
             velocity_enu_mps: Vector3::from(m.velocity),
@@ -177,46 +206,69 @@ impl ScoutStack {
     fn camera_frame(&mut self, now_us: u64, world: &World, rng: &mut ChaCha8Rng) {
         self.camera.frames += 1;
         let field = self.perception == PerceptionMode::Field;
-        // Where the scout believes it is, and how it is tilted: from its decoded telemetry,
-        // as geolocation would use them.
-        let telemetry = self.bridge.telemetry();
-        let position = telemetry.position_at(now_us).ok().map(|p| p.enu_m);
-        let attitude = telemetry.attitude_at(now_us).ok();
-        let Some(position) = position else { return };
-        if field {
-            let tilt_deg = attitude.map_or(0.0, |q| {
-                let up = q * Vector3::z();
-                up.z.clamp(-1.0, 1.0).acos().to_degrees()
-            });
-            if tilt_deg > self.field.attitude_gate_deg {
-                self.camera.gated += 1;
-                return;
-            }
-        }
+        // Where the scout believes it is and how it is tilted: the bridge's telemetry at the
+        // capture instant, as the vehicle's geolocation takes it.
+        let Ok(believed) = self.bridge.telemetry().pose_at(now_us) else { return };
         let dt_s = (now_us.saturating_sub(self.last_frame_us)) as f64 * 1e-6;
         self.last_frame_us = now_us;
-        let offset = match (&mut self.georeg, field) {
-            (Some(g), true) => g.next(&self.field, dt_s, rng),
-            _ => [0.0, 0.0],
+        // Ideal: a stabilised camera, level in truth and in belief. Field: fixed to the
+        // airframe, seen through the estimator's errors.
+        let (true_attitude, attitude, gps) = match (&mut self.georeg, field) {
+            (Some(g), true) => {
+                let gps = g.next(&self.field, dt_s, rng);
+                (self.attitude(), believed.attitude * attitude_error(&self.field, rng), gps)
+            }
+            _ => (UnitQuaternion::identity(), UnitQuaternion::identity(), [0.0, 0.0]),
         };
-        let miss = if field { self.field.miss_probability } else { 0.0 };
-        let latency_us = if field { (self.field.latency_s * 1e6) as u64 } else { 0 };
-        let (seq, source) = (&mut self.seq, self.id);
-        let mut meta = || {
-            *seq += 1;
-            Meta { source, boot_epoch: 1, seq: *seq, stamp_us: now_us }
-        };
-        // The camera looks straight down from the true position; the report is placed
-        // through the scout's own (telemetry) position, plus the georegistration error.
-        let truth = Point2::new(self.model.position[0], self.model.position[1]);
-        let believed = [position.x - truth.x + offset[0], position.y - truth.y + offset[1]];
-        let frame = aerial_frame(world, truth, self.footprint_m, believed, miss, &mut meta, rng);
-        self.camera.reports += frame.obstacles.len() as u64;
-        let due = now_us + latency_us;
-        for r in frame.obstacles {
-            self.outbox.push_back((due, WireMessage::ObstacleReport(r)));
+        let truth =
+            TruePose { position_enu_m: self.model.position, attitude_flu_to_enu: true_attitude, ground_z_m: 0.0 };
+        self.boxes.clear();
+        let reach = self.geolocator.config().max_ground_range_m;
+        obstacle_boxes(world, &self.camera_model, &truth, self.box_model, reach, &mut self.boxes);
+        self.camera.boxes += self.boxes.len() as u64;
+        self.pixel_boxes.clear();
+        for b in &self.boxes {
+            if field && rng.gen::<f64>() < self.field.miss_probability {
+                continue;
+            }
+            let sigma = if field { self.field.box_sigma_px } else { 0.0 };
+            let mut bbox = b.bbox.map(|e| (e + sigma * gauss(rng)) as f32);
+            if bbox[0] > bbox[2] {
+                bbox.swap(0, 2);
+            }
+            if bbox[1] > bbox[3] {
+                bbox.swap(1, 3);
+            }
+            self.pixel_boxes.push(PixelBox { kind: BoxKind::Obstacle(ObstacleClass::Other), score: 1.0, bbox });
         }
-        self.outbox.push_back((due, WireMessage::ObservedArea(frame.area)));
+        let position = believed.position_enu_m + Vector3::new(gps[0], gps[1], 0.0);
+        let frame = GeoFrame {
+            capture_us: now_us,
+            pose: CameraPose {
+                attitude,
+                position_enu_m: position,
+                height_above_ground_m: believed.height_above_ground_m,
+            },
+            height_from_range: believed.height_from_range,
+            fix: self.bridge.gnss_fix_type().map_or(GnssFix::None, GnssFix::from_mavlink),
+            boxes: &self.pixel_boxes,
+        };
+        self.reports.clear();
+        if let Err(Dropped::Tilt(..)) = self.geolocator.on_frame(&frame, &mut self.reports) {
+            self.camera.gated += 1;
+            return;
+        }
+        let latency_us = if field { (self.field.latency_s * 1e6) as u64 } else { 0 };
+        let due = now_us + latency_us;
+        for r in &self.reports {
+            self.seq += 1;
+            let meta = Meta { source: self.id, boot_epoch: 1, seq: self.seq, stamp_us: now_us };
+            let msg = to_wire(r, meta);
+            if let WireMessage::ObstacleReport(_) = msg {
+                self.camera.reports += 1;
+            }
+            self.outbox.push_back((due, msg));
+        }
     }
 
     /// The scout's ground position.
@@ -228,4 +280,33 @@ impl ScoutStack {
     pub fn setpoints_received(&self) -> u64 {
         self.px4.setpoints_received()
     }
+}
+
+/// The scout's camera: a square pinhole image whose level footprint from `altitude_m` is
+/// `cfg.footprint_m` across; the detector's box model; the geolocation core for it, with the
+/// gates of the perception mode (ideal: the whole image, a stabilised camera; field: the
+/// central region and the attitude gate).
+fn scout_camera(cfg: &SimConfig, altitude_m: f64) -> (RenderCamera, BoxModel, Geolocator) {
+    let px = cfg.camera_px;
+    let hfov_deg = 2.0 * (cfg.footprint_m / 2.0 / altitude_m).atan().to_degrees();
+    let cam = RenderCamera::with_hfov(px, px, hfov_deg);
+    let px_per_m = cam.fx / altitude_m;
+    let box_model = BoxModel { fill: cfg.obstacle_box_fill, min_side_px: cfg.obstacle_box_min_m * px_per_m };
+    let intrinsics = Intrinsics { width: px, height: px, fx: cam.fx, fy: cam.fy, cx: cam.cx, cy: cam.cy };
+    let model = CameraModel::new(intrinsics, Distortion::None)
+        .expect("footprint_m and camera_px are validated: a finite square pinhole");
+    let mut config =
+        GeolocationConfig { attitude_sigma_deg: cfg.field.attitude_sigma_deg, ..GeolocationConfig::default() };
+    match cfg.perception {
+        PerceptionMode::Ideal => {
+            config.centre_fraction = 1.0;
+            config.max_tilt_deg = 90.0;
+        }
+        PerceptionMode::Field => {
+            config.centre_fraction = cfg.field.centre_fraction;
+            config.max_tilt_deg = cfg.field.attitude_gate_deg;
+        }
+    }
+    let projector = Projector::new(model, &config.mount);
+    (cam, box_model, Geolocator::new(config, projector))
 }

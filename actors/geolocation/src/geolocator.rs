@@ -139,6 +139,11 @@ impl Geolocator {
         &self.consensus
     }
 
+    /// The gates and consensus settings.
+    pub fn config(&self) -> &GeolocationConfig {
+        &self.config
+    }
+
     /// The camera and its mount.
     pub fn projector(&self) -> &Projector {
         &self.projector
