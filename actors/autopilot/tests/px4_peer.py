@@ -12,6 +12,11 @@ Geodetic fixes come from that ENU position by the local tangent-plane formulas w
 radii of curvature (millimetre-exact within a few hundred metres), independent of the
 bridge's own conversion crate. PX4's local NED origin sits at fleet ENU (5, 5, 0).
 
+The downward range sensor reads the slant distance along the tilted body axis (the height
+over cos(roll) cos(pitch)); GPS_RAW_INT reports a 3D fix. With --lag-ms N every sample is
+sent N ms after the instant it describes (stamped with that instant), as telemetry lags the
+companion's camera.
+
 It answers TIMESYNC (unless --no-timesync), COMMAND_LONG (DO_SET_MODE, ARM) and
 PARAM_REQUEST_READ, records SET_POSITION_TARGET_LOCAL_NED, and at the end prints one JSON
 line with what it saw. With --decoys, a ground station (system 255) and another vehicle's
@@ -75,6 +80,7 @@ def main():
     ap.add_argument("--datum", default="32.8801,-117.2340,100.0")
     ap.add_argument("--no-timesync", action="store_true")
     ap.add_argument("--decoys", action="store_true")
+    ap.add_argument("--lag-ms", type=int, default=0)
     args = ap.parse_args()
     datum = tuple(float(x) for x in args.datum.split(","))
 
@@ -121,18 +127,23 @@ def main():
                                    base, (OFFBOARD if offboard else 3) << 16, mavutil.mavlink.MAV_STATE_ACTIVE)
         if now >= next_fast:
             next_fast = now + 0.02
-            boot_ms = px4_ns() // 1_000_000
+            boot_ms = px4_ns() // 1_000_000 - args.lag_ms
             t = boot_ms / 1000.0 - 10.0
             e, n, u = enu_at(t)
             lat, lon, alt = geodetic(datum, (e, n, u))
-            q = quat(*euler_at(t))
+            roll, pitch, yaw = euler_at(t)
+            q = quat(roll, pitch, yaw)
             mav.mav.attitude_quaternion_send(boot_ms, q[0], q[1], q[2], q[3], 0.0, 0.0, 0.2)
             # Velocity NED (cm/s): north 1, east 2.
             mav.mav.global_position_int_send(boot_ms, round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
                                              round(u * 1000), 100, 200, 0, 65535)
             le, ln, lu = e - ORIGIN_ENU[0], n - ORIGIN_ENU[1], u - ORIGIN_ENU[2]
             mav.mav.local_position_ned_send(boot_ms, ln, le, -lu, 1.0, 2.0, 0.0)
-            mav.mav.distance_sensor_send(boot_ms, 10, 4000, round(u * 100), 0, 0, 25, 0)
+            slant = u / (math.cos(roll) * math.cos(pitch))
+            mav.mav.distance_sensor_send(boot_ms, 10, 4000, round(slant * 100), 0, 0, 25, 0)
+            # A 3D fix, 12 satellites, eph/epv 0.8 m.
+            mav.mav.gps_raw_int_send(boot_ms * 1000, 3, round(lat * 1e7), round(lon * 1e7), round(alt * 1000),
+                                     80, 80, 224, 0, 12)
         msg = mav.recv_match(blocking=False)
         if msg is None:
             time.sleep(0.001)

@@ -159,9 +159,9 @@ async fn telemetry_clock_and_position_match_the_peer() {
     let down_ned = ned * Vector3::z();
     let up_enu_want = -Vector3::new(down_ned.y, down_ned.x, -down_ned.z);
     assert!((pose.attitude * Vector3::z() - up_enu_want).norm() < 0.01);
-    // Range 15 m along a beam tilted by roll and pitch.
+    // The slant range along the tilted beam, brought back to the vertical: 15 m.
     assert!(pose.height_from_range);
-    assert!((pose.height_above_ground_m - 15.0 * roll.cos() * pitch.cos()).abs() < 0.05, "{pose:?}");
+    assert!((pose.height_above_ground_m - 15.0).abs() < 0.02, "{pose:?}");
     actor.stop(None);
     drop(peer);
 }
@@ -191,7 +191,9 @@ async fn the_status_panel_carries_what_the_peer_sent() {
     assert!((f(&p["attitude_deg"]["roll"]) - 0.1f64.to_degrees()).abs() < 0.01, "{p}");
     assert!((f(&p["attitude_deg"]["pitch"]) - 0.05f64.to_degrees()).abs() < 0.01, "{p}");
     assert!((f(&p["position"]["relative_altitude_m"]) - 15.0).abs() < 0.002, "{p}");
-    assert!((f(&p["distance_m"]) - 15.0).abs() < 0.01, "{p}");
+    // The range sensor's raw reading: the slant along the tilted beam.
+    let slant = 15.0 / (0.1f64.cos() * 0.05f64.cos());
+    assert!((f(&p["distance_m"]) - slant).abs() < 0.01, "{p}");
     // On the peer's track: east = 10 + 2 t, north = -5 + t, up 15 (1e-7° is about 1 cm).
     let enu: Vec<f64> = p["position"]["enu_m"].as_array().unwrap().iter().map(f).collect();
     assert!((enu[1] + 5.0 - (enu[0] - 10.0) / 2.0).abs() < 0.05 && (enu[2] - 15.0).abs() < 0.05, "{enu:?}");

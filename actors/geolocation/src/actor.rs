@@ -1,14 +1,17 @@
 //! The geolocation shell: a supervised actor between the detector and the link. Each
 //! frame's boxes meet the attitude, position and height interpolated at the frame's capture
 //! time (the autopilot bridge's telemetry, on the companion's monotonic clock) and the GNSS
-//! fix; the core's reports go out over the link, stamped in UTC.
+//! fix; the core's reports go out over the link, stamped in UTC. Telemetry describes an
+//! instant some milliseconds after it happened, so a frame newer than the latest attitude
+//! and position waits for them (`telemetry_wait_s`) before it is projected.
 //!
 //! A restart starts the consensus afresh (a victim seen three more times is reported again,
 //! which the ground vehicle's victim list merges); the sequence numbers keep counting.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::SystemTime;
+use std::time::{Duration, SystemTime};
 
 use glide_autopilot::actor::AutopilotHandle;
 use glide_autopilot::clock::monotonic_us;
@@ -43,7 +46,15 @@ pub struct GeoInput {
 pub enum GeolocationMsg {
     /// A frame's detections.
     Frame(GeoInput),
+    /// Look again whether the telemetry of the held frames has arrived.
+    Retry,
 }
+
+/// Frames held for their telemetry at most; an older one is projected at once.
+const MAX_HELD: usize = 8;
+
+/// How often held frames look for their telemetry.
+const RETRY: Duration = Duration::from_millis(5);
 
 /// Counters shown in `glide status`; kept across restarts.
 #[derive(Debug, Clone, Default)]
@@ -54,6 +65,8 @@ pub struct GeoShellCounters {
     pub dropped: Arc<AtomicU64>,
     /// Frames with no telemetry for their capture time.
     pub no_pose: Arc<AtomicU64>,
+    /// Frames that waited for the telemetry of their capture instant.
+    pub waited: Arc<AtomicU64>,
     /// Victims reported.
     pub victims: Arc<AtomicU64>,
     /// Obstacle footprints reported.
@@ -90,6 +103,7 @@ pub fn child(args: GeolocationArgs) -> ChildSpec {
     .with_counter("frames", c.frames)
     .with_counter("dropped", c.dropped)
     .with_counter("no_pose", c.no_pose)
+    .with_counter("waited", c.waited)
     .with_counter("victims", c.victims)
     .with_counter("obstacles", c.obstacles)
     .with_counter("link_refused", c.link_refused)
@@ -106,13 +120,30 @@ pub struct GeolocationState {
     panels: PanelBoard,
     reports: Vec<GeoReport>,
     last_drop: Option<String>,
+    last_victim: Option<LastVictim>,
+    held: VecDeque<GeoInput>,
+    retry_pending: bool,
+    /// The frame id of the front frame once it has been counted as waiting.
+    waiting_on: Option<u64>,
+}
+
+/// The newest victim report, for the operator.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct LastVictim {
+    /// Fleet ENU, metres.
+    east_m: f64,
+    north_m: f64,
+    uncertainty_m: f64,
+    hits: u16,
 }
 
 #[derive(Serialize)]
 struct Panel<'a> {
     candidates: usize,
     reported: usize,
+    held: usize,
     last_drop: Option<&'a str>,
+    last_victim: Option<LastVictim>,
 }
 
 impl Actor for GeolocationActor {
@@ -126,22 +157,60 @@ impl Actor for GeolocationActor {
         (args, panels): Self::Arguments,
     ) -> Result<GeolocationState, ActorProcessingErr> {
         let core = Geolocator::new(args.config.clone(), Projector::new(args.camera, &args.config.mount));
-        Ok(GeolocationState { args, core, panels, reports: Vec::new(), last_drop: None })
+        Ok(GeolocationState {
+            args,
+            core,
+            panels,
+            reports: Vec::new(),
+            last_drop: None,
+            last_victim: None,
+            held: VecDeque::new(),
+            retry_pending: false,
+            waiting_on: None,
+        })
     }
 
     async fn handle(
         &self,
-        _myself: ActorRef<GeolocationMsg>,
+        myself: ActorRef<GeolocationMsg>,
         msg: GeolocationMsg,
         st: &mut GeolocationState,
     ) -> Result<(), ActorProcessingErr> {
-        let GeolocationMsg::Frame(input) = msg;
-        st.on_frame(input);
+        match msg {
+            GeolocationMsg::Frame(input) => st.held.push_back(input),
+            GeolocationMsg::Retry => st.retry_pending = false,
+        }
+        st.drain(&myself);
         Ok(())
     }
 }
 
 impl GeolocationState {
+    /// Project the held frames whose telemetry has arrived (or that waited long enough),
+    /// oldest first; look again shortly when one is still waiting.
+    fn drain(&mut self, myself: &ActorRef<GeolocationMsg>) {
+        let wait_us = (self.args.config.telemetry_wait_s * 1e6) as u64;
+        while let Some(front) = self.held.front() {
+            let capture = front.capture_us;
+            let (attitude, position) = self.args.autopilot.inspect(|c| c.telemetry().latest_stamps());
+            let covered = attitude.zip(position).is_some_and(|(a, p)| a.min(p) >= capture);
+            let waited = monotonic_us().saturating_sub(capture) >= wait_us;
+            if !(covered || waited || self.held.len() > MAX_HELD) {
+                if self.waiting_on != Some(front.frame_id) {
+                    self.waiting_on = Some(front.frame_id);
+                    self.args.counters.waited.fetch_add(1, Ordering::Relaxed);
+                }
+                if !self.retry_pending {
+                    self.retry_pending = true;
+                    myself.send_after(RETRY, || GeolocationMsg::Retry);
+                }
+                break;
+            }
+            let input = self.held.pop_front().expect("front exists");
+            self.on_frame(input);
+        }
+    }
+
     fn on_frame(&mut self, input: GeoInput) {
         let a = &self.args;
         let Ok(pose) = a.autopilot.pose_at(input.capture_us) else {
@@ -173,7 +242,22 @@ impl GeolocationState {
         let (now_us, now_unix) = (monotonic_us(), unix_us(SystemTime::now()));
         for r in &self.reports {
             match r {
-                GeoReport::Victim { .. } => a.counters.victims.fetch_add(1, Ordering::Relaxed),
+                GeoReport::Victim { position, uncertainty_m, hits, .. } => {
+                    self.last_victim = Some(LastVictim {
+                        east_m: position.x,
+                        north_m: position.y,
+                        uncertainty_m: *uncertainty_m,
+                        hits: *hits,
+                    });
+                    tracing::info!(
+                        east_m = position.x,
+                        north_m = position.y,
+                        uncertainty_m,
+                        hits,
+                        "victim georeferenced"
+                    );
+                    a.counters.victims.fetch_add(1, Ordering::Relaxed)
+                }
                 GeoReport::Obstacle { .. } => a.counters.obstacles.fetch_add(1, Ordering::Relaxed),
                 GeoReport::Observed { .. } => 0,
             };
@@ -195,7 +279,9 @@ impl GeolocationState {
             &Panel {
                 candidates: c.len(),
                 reported: c.iter().filter(|c| c.reported).count(),
+                held: self.held.len(),
                 last_drop: self.last_drop.as_deref(),
+                last_victim: self.last_victim,
             },
         );
     }

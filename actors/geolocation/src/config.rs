@@ -78,6 +78,11 @@ pub struct GeolocationConfig {
     pub altitude_height_sigma_m: f64,
     /// Ground points farther than this from the camera's nadir point are dropped, metres.
     pub max_ground_range_m: f64,
+    /// A frame newer than the autopilot's latest attitude and position is held this long
+    /// for the telemetry of its capture instant (telemetry reaches the companion a few tens
+    /// of milliseconds after the instant it describes); after that it is projected with the
+    /// telemetry extrapolated, seconds.
+    pub telemetry_wait_s: f64,
 }
 
 impl Default for GeolocationConfig {
@@ -94,6 +99,7 @@ impl Default for GeolocationConfig {
             range_height_sigma_m: 0.1,
             altitude_height_sigma_m: 1.0,
             max_ground_range_m: 100.0,
+            telemetry_wait_s: 0.1,
         }
     }
 }
@@ -116,5 +122,6 @@ impl Validate for GeolocationConfig {
         v.range("range_height_sigma_m", self.range_height_sigma_m, 0.0, 100.0);
         v.range("altitude_height_sigma_m", self.altitude_height_sigma_m, 0.0, 100.0);
         v.positive("max_ground_range_m", self.max_ground_range_m);
+        v.range("telemetry_wait_s", self.telemetry_wait_s, 0.0, 1.0);
     }
 }
