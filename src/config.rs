@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use glide_autopilot::AutopilotConfig;
+use glide_camera::CameraSourceConfig;
 use glide_detection::DetectionConfig;
 use glide_drive_by_wire::DriveByWireConfig;
 use glide_geolocation::calibration::CameraConfig;
@@ -85,6 +86,10 @@ pub(crate) struct VehicleConfig {
     /// UAVs: the camera's intrinsics and distortion (inline, or a ROS camera_info file).
     #[serde(default)]
     pub(crate) camera: CameraConfig,
+    /// UAVs: what publishes into the camera service (another process, an image folder, a
+    /// V4L2 camera).
+    #[serde(default)]
+    pub(crate) camera_source: CameraSourceConfig,
     /// UAVs: boxes in pixels → victims, obstacles and observed ground (mount, gates, consensus).
     #[serde(default)]
     pub(crate) geolocation: GeolocationConfig,
@@ -149,6 +154,7 @@ impl VehicleConfig {
             let dir = path.parent().unwrap_or(Path::new("."));
             cfg.detection = cfg.detection.clone().resolved(dir);
             cfg.camera = cfg.camera.clone().resolved(dir);
+            cfg.camera_source = cfg.camera_source.clone().resolved(dir);
             if cfg.detection.classes.is_empty() {
                 cfg.detection.classes = match cfg.role() {
                     Role::UavScout => glide_detection::obstacle_classes(),
@@ -206,9 +212,30 @@ impl Validate for VehicleConfig {
             "only the UAVs run a detector",
         );
         v.section("camera", &self.camera);
+        v.section("camera_source", &self.camera_source);
+        v.check(
+            "camera_source.kind",
+            !(self.camera_source.runs_a_source() && self.role() == Role::Ugv),
+            "only the UAVs have a camera service",
+        );
+        if let Some(bytes) = self.camera_source.fixed_frame_bytes() {
+            v.check(
+                "camera_source.v4l2.width",
+                bytes <= self.shm.camera.max_payload_bytes as u64,
+                format!(
+                    "a {}×{} RGB8 frame takes {bytes} bytes, more than shm.camera.max_payload_bytes ({})",
+                    self.camera_source.v4l2.width, self.camera_source.v4l2.height, self.shm.camera.max_payload_bytes
+                ),
+            );
+        }
         v.section("geolocation", &self.geolocation);
         v.section("shm", &self.shm);
         v.section("live", &self.live);
+        v.check(
+            "live.camera",
+            !(self.live.camera && (self.camera_source.runs_a_source() || self.role() == Role::Ugv)),
+            "the rendered camera is a UAV's only camera: it and `[camera_source]` would both publish the camera service",
+        );
         v.section("isolation", &self.isolation);
     }
 }
@@ -299,6 +326,7 @@ mod tests {
             };
             assert_eq!(cfg.detection, detection, "{file}");
             assert_eq!(cfg.camera, CameraConfig::default(), "{file}");
+            assert_eq!(cfg.camera_source, CameraSourceConfig::default(), "{file}: an external publisher");
             assert_eq!(cfg.geolocation, GeolocationConfig::default(), "{file}");
         }
     }
@@ -323,6 +351,49 @@ mod tests {
         assert_eq!(e.key_path, "detection.enabled");
         let e = VehicleConfig::parse("[vehicle]\nname = \"uav-search\"\n[detection]\nenabled = true\n").unwrap_err();
         assert_eq!(e.key_path, "detection.model");
+    }
+
+    #[test]
+    fn camera_sources_are_checked_where_they_are_written() {
+        let uav = "[vehicle]\nname = \"uav-search\"\n";
+        let cfg = VehicleConfig::parse(&format!(
+            "{uav}[camera_source]\nkind = \"folder\"\n[camera_source.folder]\npath = \"frames\"\nrate_hz = 2.0\n"
+        ))
+        .unwrap();
+        assert!(cfg.camera_source.runs_a_source());
+        assert_eq!(cfg.camera_source.folder.path, PathBuf::from("frames"), "test.toml lies in the current directory");
+        let e = VehicleConfig::parse(&format!("{uav}[camera_source]\nkind = \"folder\"\n")).unwrap_err();
+        assert_eq!((e.key_path.as_str(), e.line), ("camera_source.folder.path", Some(3)), "the section's line");
+        let e = VehicleConfig::parse(&format!(
+            "{uav}[camera_source]\nkind = \"folder\"\n[camera_source.folder]\npath = \"f\"\nrate_hz = -1.0\n"
+        ))
+        .unwrap_err();
+        assert_eq!((e.key_path.as_str(), e.line), ("camera_source.folder.rate_hz", Some(7)));
+        let e = VehicleConfig::parse(&format!("{uav}[camera_source]\nkind = \"usb\"\n")).unwrap_err();
+        assert_eq!((e.key_path.as_str(), e.line), ("camera_source.kind", Some(4)));
+        let ugv =
+            "[vehicle]\nname = \"ugv\"\n[camera_source]\nkind = \"folder\"\n[camera_source.folder]\npath = \"f\"\n";
+        let e = VehicleConfig::parse(ugv).unwrap_err();
+        assert_eq!((e.key_path.as_str(), e.line), ("camera_source.kind", Some(4)), "only the UAVs: {e}");
+    }
+
+    #[test]
+    fn a_v4l2_camera_needs_the_feature_and_must_fit_the_service() {
+        let uav = "[vehicle]\nname = \"uav-scout\"\n[camera_source]\nkind = \"v4l2\"\n";
+        let r = VehicleConfig::parse(uav);
+        if glide_camera::V4L2_BUILT {
+            r.unwrap();
+        } else {
+            let e = r.unwrap_err();
+            assert_eq!((e.key_path.as_str(), e.line), ("camera_source.kind", Some(4)));
+            assert!(e.to_string().contains("--features v4l2"), "{e}");
+        }
+        let big = format!("{uav}[camera_source.v4l2]\nwidth = 3840\nheight = 2160\nfourcc = \"mjpeg\"\n");
+        let e = VehicleConfig::parse(&big).unwrap_err();
+        if glide_camera::V4L2_BUILT {
+            assert_eq!((e.key_path.as_str(), e.line), ("camera_source.v4l2.width", Some(6)));
+            assert!(e.to_string().contains("max_payload_bytes (6220800)"), "{e}");
+        }
     }
 
     #[test]

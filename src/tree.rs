@@ -24,7 +24,9 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
     const HEARTBEAT: &str = glide_heartbeat::shell::CHILD_NAME;
     const AUTOPILOT: &str = glide_autopilot::supervision::CHILD_NAME;
     const DETECTION: &str = glide_detection::host::CHILD_NAME;
+    const CAMERA: &str = glide_camera::actor::CHILD_NAME;
     const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
+    const CAMERA_SIM: &str = glide_sim_live::camera::CHILD_NAME;
     match role {
         // `world` runs only under --simulate (the simulated vehicle and its sensors).
         Role::Ugv => &[
@@ -39,10 +41,24 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
             glide_recovery::actor::CHILD_NAME,
             crate::inbox::CHILD_NAME,
         ],
-        // `px4-sim` runs only under --simulate (the simulated PX4 and airframe).
+        // `px4-sim` runs only under --simulate (the simulated PX4 and airframe), and
+        // `camera-sim` only under --simulate with `[live] camera`.
+        // `camera` runs only when `[camera_source]` names a built-in source.
         // `geolocation` and `detection` run only when `[detection]` is enabled.
-        Role::UavSearch => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, GEOLOCATION, DETECTION],
-        Role::UavScout => &[HEARTBEAT, px4::CHILD_NAME, AUTOPILOT, STATE_CHILD, TASKS_CHILD, GEOLOCATION, DETECTION],
+        Role::UavSearch => {
+            &[HEARTBEAT, px4::CHILD_NAME, CAMERA_SIM, AUTOPILOT, STATE_CHILD, CAMERA, GEOLOCATION, DETECTION]
+        }
+        Role::UavScout => &[
+            HEARTBEAT,
+            px4::CHILD_NAME,
+            CAMERA_SIM,
+            AUTOPILOT,
+            STATE_CHILD,
+            TASKS_CHILD,
+            CAMERA,
+            GEOLOCATION,
+            DETECTION,
+        ],
     }
 }
 
@@ -140,9 +156,25 @@ mod tests {
             let t = build(&cfg, link, Hardware::Simulated, 1).unwrap();
             let paths = t.tree.registry().paths();
             assert_eq!(paths[1], format!("{name}/heartbeat"));
-            // Every child but `geolocation` and `detection` (not enabled here).
-            let expected = child_names(role).len() - 2 * usize::from(role != Role::Ugv);
+            // Every child but `camera-sim`, `camera`, `geolocation` and `detection` (not
+            // configured here).
+            let expected = child_names(role).len() - 4 * usize::from(role != Role::Ugv);
             assert_eq!(paths.len(), 1 + expected);
         }
+    }
+
+    #[test]
+    fn a_built_in_camera_source_starts_before_the_detector() {
+        let mut cfg = VehicleConfig::parse(
+            "[vehicle]\nname = \"uav-search\"\n[camera_source]\nkind = \"folder\"\n[camera_source.folder]\npath = \"frames\"\n[detection]\nenabled = true\nmodel = \"m.onnx\"\n",
+        )
+        .unwrap();
+        // The detector's process is started with the config file's path.
+        cfg.source = Some(std::path::PathBuf::from("uav-search.toml"));
+        let link: SharedLink = Arc::new(InProcessHub::new().endpoint(VehicleId(2)));
+        let t = build(&cfg, link, Hardware::Real, 1).unwrap();
+        let paths = t.tree.registry().paths();
+        let at = |name: &str| paths.iter().position(|p| *p == format!("uav-search/{name}")).unwrap();
+        assert!(at("state") < at("camera") && at("camera") < at("geolocation") && at("camera") < at("detection"));
     }
 }

@@ -1,5 +1,6 @@
 //! The UAVs' children: the PX4 bridge (telemetry for the search UAV; offboard flight for the
-//! scout, from the `ScoutTask`s it receives over the link) and, under `--simulate`, the
+//! scout, from the `ScoutTask`s it receives over the link), the built-in camera source when
+//! one is configured, the detector and georeferencing, and, under `--simulate`, the
 //! simulated PX4 it talks MAVLink to over UDP.
 
 use std::sync::Arc;
@@ -61,6 +62,9 @@ pub(crate) enum UavError {
     /// The camera's calibration.
     #[error("camera: {0}")]
     Camera(#[from] glide_geolocation::calibration::CalibrationError),
+    /// The simulated world the rendered camera draws.
+    #[error("[live] world: {0}")]
+    World(String),
 }
 
 impl UavParts {
@@ -91,15 +95,23 @@ pub(crate) fn children(
     if hardware == Hardware::Simulated {
         // The simulated flight controller answers as the system the config names.
         let system_id = cfg.autopilot.target_system_id.max(1);
+        let tap = cfg.live.camera.then(glide_sim_live::airframe_tap);
+        let (connection, live) = (cfg.autopilot.connection.clone(), &cfg.live);
         let px4 =
-            glide_sim_live::px4_child(cfg.autopilot.connection.clone(), cfg.fleet.datum, cfg.live.start, system_id);
+            glide_sim_live::px4_child(connection, cfg.fleet.datum, live.start, live.airborne_m, system_id, tap.clone());
         children.push(px4);
+        if let Some(tap) = tap {
+            children.push(rendered_camera_child(cfg, tap)?);
+        }
     }
     children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone()));
     children.push(state_child(handle.clone(), board));
     let autopilot = Peer::named(glide_autopilot::supervision::CHILD_NAME);
     if cfg.role() == Role::UavScout {
         children.push(tasks_child(link.clone(), vehicle, autopilot.clone()));
+    }
+    if cfg.camera_source.runs_a_source() {
+        children.push(camera_child(cfg));
     }
     let geolocation = Peer::named(GEOLOCATION);
     if cfg.detection.enabled {
@@ -120,6 +132,41 @@ pub(crate) fn children(
 
 /// The geolocation child's name.
 const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
+
+/// `camera-sim` (`[live] camera`, `--simulate` only): the world rendered from the simulated
+/// airframe's true pose with the `[camera]` intrinsics, into the camera service.
+fn rendered_camera_child(cfg: &VehicleConfig, tap: glide_sim_live::AirframeTap) -> Result<ChildSpec, UavError> {
+    let model = cfg.camera.model()?;
+    if model.distortion != glide_geolocation::calibration::Distortion::None {
+        tracing::warn!("the rendered camera is an ideal pinhole: the [camera] lens distortion is not drawn");
+    }
+    let i = model.intrinsics;
+    let camera =
+        glide_sim::camera::RenderCamera { width: i.width, height: i.height, fx: i.fx, fy: i.fy, cx: i.cx, cy: i.cy };
+    let world = cfg.live.load_world().map_err(|e| UavError::World(e.to_string()))?;
+    Ok(glide_sim_live::camera_child(
+        glide_sim_live::RenderedCamera {
+            world,
+            camera,
+            shm: cfg.shm.clone(),
+            rate_hz: cfg.live.camera_rate_hz,
+            victim_size_m: cfg.live.victim_size_m,
+        },
+        tap,
+    ))
+}
+
+/// `camera`: the built-in frame source `[camera_source]` names, publishing into the camera
+/// service the detector reads (started before it). Under `--simulate` it runs as configured:
+/// a folder replay is simulated input already, and a V4L2 camera is the real one.
+fn camera_child(cfg: &VehicleConfig) -> ChildSpec {
+    glide_camera::actor::child(glide_camera::actor::CameraArgs {
+        source: cfg.camera_source.clone(),
+        shm: cfg.shm.clone(),
+        node_name: format!("glide-{}-camera", cfg.vehicle.name),
+        counters: Default::default(),
+    })
+}
 
 /// How long after a failed model load the detector tries again.
 const DETECTION_RETRY: Duration = Duration::from_secs(30);

@@ -28,6 +28,17 @@ pub struct LiveConfig {
     pub lidar_window_m: f64,
     /// Ask drive-by-wire to engage when PACMOD stands by (the safety driver's button).
     pub engage: bool,
+    /// UAVs: the simulated airframe starts hovering this high above its start, metres (0: on
+    /// the ground, as a real one does before take-off).
+    pub airborne_m: f64,
+    /// UAVs: render the world from the simulated airframe's true pose into the camera
+    /// service (`camera-sim`), with the `[camera]` intrinsics. Off: frames come from
+    /// `[camera_source]` or an external publisher, as on the vehicle.
+    pub camera: bool,
+    /// Rendered frames per second.
+    pub camera_rate_hz: f64,
+    /// A rendered victim's side on the ground, metres.
+    pub victim_size_m: f64,
 }
 
 impl Default for LiveConfig {
@@ -41,6 +52,10 @@ impl Default for LiveConfig {
             lidar_rate_hz: 10.0,
             lidar_window_m: 10.0,
             engage: true,
+            airborne_m: 0.0,
+            camera: false,
+            camera_rate_hz: 10.0,
+            victim_size_m: 1.0,
         }
     }
 }
@@ -83,5 +98,8 @@ impl Validate for LiveConfig {
         v.range("rate_hz", self.rate_hz, 5.0, 200.0);
         v.range("lidar_rate_hz", self.lidar_rate_hz, 0.5, 50.0);
         v.range("lidar_window_m", self.lidar_window_m, 2.0, 100.0);
+        v.range("airborne_m", self.airborne_m, 0.0, 120.0);
+        v.range("camera_rate_hz", self.camera_rate_hz, 0.1, 60.0);
+        v.range("victim_size_m", self.victim_size_m, 0.05, 10.0);
     }
 }

@@ -10,16 +10,20 @@
 //! (`engage = true`, the default), as a safety driver would at the start of a mission.
 //!
 //! For the UAVs, the `px4-sim` child is the autopilot crate's simulated PX4 on a UDP
-//! socket, flying the simulator's multirotor model toward the offboard setpoint.
+//! socket, flying the simulator's multirotor model toward the offboard setpoint, and the
+//! `camera-sim` child renders the world from the airframe's true pose into the vehicle's
+//! camera service.
 //!
 //! Only hardware is simulated: the actors are the ones `glide run` runs on the vehicle.
 
 #![warn(missing_docs, unreachable_pub)]
 
+pub mod camera;
 mod config;
 pub mod px4;
 pub mod world;
 
+pub use camera::{airframe_tap, camera_child, AirframeTap, RenderedCamera};
 pub use config::LiveConfig;
 pub use px4::px4_child;
 pub use world::{child, VehicleOut, WorldSetup};

@@ -1,7 +1,7 @@
 //! The `px4-sim` child of a UAV under `--simulate`: the autopilot crate's simulated PX4
 //! (`glide_autopilot::sim::SimPx4`, MAVLink at the byte level) on a UDP socket, flying the
-//! simulator's multirotor model (`glide_sim::scout::ScoutModel`) toward the offboard
-//! setpoint, in real time. The bridge talks to it exactly as to PX4 SITL: the configured
+//! simulator's multirotor model (`glide_sim::scout::ScoutModel`, leaning into its
+//! acceleration) toward the offboard setpoint, in real time. The bridge talks to it exactly as to PX4 SITL: the configured
 //! `udpin:HOST:PORT` is where this twin sends from an ephemeral port.
 
 use std::net::{Ipv4Addr, SocketAddr};
@@ -10,8 +10,11 @@ use std::time::{Duration, Instant};
 use glide_autopilot::clock::monotonic_us;
 use glide_autopilot::sim::{SimPose, SimPx4, SimPx4Config};
 use glide_runtime::supervisor::{ChildSpec, RestartType, StartError};
+use glide_sim::camera::TruePose;
 use glide_sim::scout::{ScoutLimits, ScoutModel};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
+
+use crate::camera::AirframeTap;
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 use tokio::net::UdpSocket;
 use tokio::task::JoinHandle;
@@ -37,11 +40,22 @@ fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
 }
 
 /// The simulated PX4 child for the autopilot's `connection` (`udpin:HOST:PORT`), on the
-/// fleet's `datum`, taking off from `start` (`[live] start`: x, y, heading in degrees).
-pub fn px4_child(connection: String, datum: glide_runtime::config::Datum, start: [f64; 3], system_id: u8) -> ChildSpec {
+/// fleet's `datum`, at `start` (`[live] start`: x, y, heading in degrees), `airborne_m` above
+/// the ground (`[live] airborne_m`). With
+/// a `tap`, the airframe's true pose is written there at every step (for the rendered
+/// camera).
+pub fn px4_child(
+    connection: String,
+    datum: glide_runtime::config::Datum,
+    start: [f64; 3],
+    airborne_m: f64,
+    system_id: u8,
+    tap: Option<AirframeTap>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         let bridge = bridge_addr(&connection).map_err(StartError::Factory)?;
-        Ok((Px4SimActor, (bridge, datum, start, system_id)))
+        let at = [start[0], start[1], airborne_m];
+        Ok((Px4SimActor, (bridge, datum, at, system_id, tap.clone())))
     })
 }
 
@@ -50,21 +64,21 @@ struct Px4SimActor;
 impl Actor for Px4SimActor {
     type Msg = String;
     type State = JoinHandle<()>;
-    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3], u8);
+    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3], u8, Option<AirframeTap>);
 
     async fn pre_start(
         &self,
         myself: ActorRef<String>,
-        (bridge, datum, start, system_id): Self::Arguments,
+        (bridge, datum, start, system_id, tap): Self::Arguments,
     ) -> Result<JoinHandle<()>, ActorProcessingErr> {
         let socket = UdpSocket::bind((Ipv4Addr::LOCALHOST, 0)).await?;
         socket.connect(bridge).await?;
         let origin = Vector3::new(start[0], start[1], 0.0);
         let cfg = SimPx4Config { datum, local_origin_enu_m: origin, system_id, ..SimPx4Config::default() };
         let px4 = SimPx4::new(cfg, None);
-        let model = ScoutModel::new(ScoutLimits::default(), [start[0], start[1], 0.0]);
+        let model = ScoutModel::new(ScoutLimits::default(), start);
         Ok(tokio::spawn(async move {
-            if let Err(e) = serve(socket, px4, model).await {
+            if let Err(e) = serve(socket, px4, model, tap).await {
                 let _ = myself.cast(e);
             }
         }))
@@ -85,7 +99,12 @@ impl Actor for Px4SimActor {
     }
 }
 
-async fn serve(socket: UdpSocket, mut px4: SimPx4, mut model: ScoutModel) -> Result<(), String> {
+async fn serve(
+    socket: UdpSocket,
+    mut px4: SimPx4,
+    mut model: ScoutModel,
+    tap: Option<AirframeTap>,
+) -> Result<(), String> {
     let mut every = tokio::time::interval(Duration::from_secs_f64(1.0 / RATE_HZ));
     every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut buf = vec![0u8; 2048];
@@ -109,12 +128,17 @@ async fn serve(socket: UdpSocket, mut px4: SimPx4, mut model: ScoutModel) -> Res
                     _ => hold,
                 };
                 model.step(dt, setpoint);
+                let attitude = model.attitude();
                 px4.set_pose(SimPose {
                     position_enu_m: Vector3::from(model.position),
                     velocity_enu_mps: Vector3::from(model.velocity),
-                    attitude: UnitQuaternion::identity(),
+                    attitude,
                     height_above_ground_m: model.position[2],
                 });
+                if let Some(tap) = &tap {
+                    let pose = TruePose { position_enu_m: model.position, attitude_flu_to_enu: attitude, ground_z_m: 0.0 };
+                    *tap.lock().map_err(|_| "airframe tap poisoned".to_string())? = Some(pose);
+                }
                 for frame in px4.telemetry(monotonic_us()) {
                     if let Err(e) = socket.send(&frame).await {
                         if e.kind() != std::io::ErrorKind::ConnectionRefused {

@@ -3,6 +3,8 @@
 //! horizontal acceleration (a hovering multirotor accelerates by tilting: tan θ = a / g), so
 //! the camera's attitude gate sees the scout lean while it speeds up or brakes.
 
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+
 /// Standard gravity, m/s².
 pub const G_MPS2: f64 = 9.806_65;
 
@@ -81,6 +83,17 @@ impl ScoutModel {
         self.odometer_m += (self.position[0] - ox).hypot(self.position[1] - oy);
     }
 
+    /// The airframe's attitude, body FLU → ENU. A multirotor accelerates by tilting its
+    /// thrust toward the acceleration: body up is rotated toward it, about the horizontal
+    /// axis perpendicular to it, by the tilt. The model has no yaw: the nose faces east.
+    pub fn attitude(&self) -> UnitQuaternion<f64> {
+        let [ax, ay] = self.accel;
+        match Unit::try_new(Vector3::new(-ay, ax, 0.0), 1e-9) {
+            Some(axis) => UnitQuaternion::from_axis_angle(&axis, self.tilt_rad),
+            None => UnitQuaternion::identity(),
+        }
+    }
+
     /// Horizontal speed, m/s.
     pub fn ground_speed_mps(&self) -> f64 {
         self.velocity[0].hypot(self.velocity[1])
@@ -108,5 +121,14 @@ mod tests {
         assert!(max_v <= 5.0 + 0.1, "{max_v}");
         assert!(max_tilt <= 30f64.to_radians() + 1e-9 && max_tilt > 10f64.to_radians(), "tilts while accelerating");
         assert!(max_climb <= 1.0 + 1e-9);
+    }
+
+    #[test]
+    fn it_leans_into_its_acceleration() {
+        let mut s = ScoutModel::new(ScoutLimits::default(), [0.0, 0.0, 15.0]);
+        s.step(0.02, [0.0, 100.0, 15.0]);
+        let up = s.attitude() * Vector3::z();
+        assert!(up.y > 0.3 && up.x.abs() < 1e-9, "accelerating north tilts body up toward north: {up:?}");
+        assert!((up.z.acos() - s.tilt_rad).abs() < 1e-9);
     }
 }

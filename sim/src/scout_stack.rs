@@ -137,20 +137,8 @@ impl ScoutStack {
         s
     }
 
-    /// The airframe's true attitude, body FLU → ENU. A multirotor accelerates by tilting its
-    /// thrust toward the acceleration: body up is rotated toward it about the horizontal
-    /// axis perpendicular to it.
-    fn attitude(&self) -> UnitQuaternion<f64> {
-        let [ax, ay] = self.model.accel;
-        let axis = Vector3::new(-ay, ax, 0.0);
-        match nalgebra::Unit::try_new(axis, 1e-9) {
-            Some(axis) => UnitQuaternion::from_axis_angle(&axis, self.model.tilt_rad),
-            None => UnitQuaternion::identity(),
-        }
-    }
-
     fn publish_pose(&mut self) {
-        let attitude = self.attitude();
+        let attitude = self.model.attitude();
         let m = &self.model;
         self.px4.set_pose(SimPose {
             position_enu_m: Vector3::from(m.position),
@@ -216,7 +204,7 @@ impl ScoutStack {
         let (true_attitude, attitude, gps) = match (&mut self.georeg, field) {
             (Some(g), true) => {
                 let gps = g.next(&self.field, dt_s, rng);
-                (self.attitude(), believed.attitude * attitude_error(&self.field, rng), gps)
+                (self.model.attitude(), believed.attitude * attitude_error(&self.field, rng), gps)
             }
             _ => (UnitQuaternion::identity(), UnitQuaternion::identity(), [0.0, 0.0]),
         };
