@@ -57,7 +57,8 @@ enum Command {
     Reset(cli::reset::Args),
     /// Run one lock-step simulated mission, print its summary and write its picture.
     Sim(cli::sim::Args),
-    /// Reproduce the paper's Table I on generated worlds, over all cores.
+    /// Reproduce the paper's Table I on generated worlds (or Table II on its hardware
+    /// scenes), over all cores; write the table, its chart and a trajectories picture.
     Ablation(cli::ablation::Args),
     /// Run the detector on one image: print the detections or draw them.
     Detect(cli::detect::Args),

@@ -87,4 +87,69 @@ fn glide_ablation_writes_its_table_csv_and_json() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(Path::new(dir.path()).join("ablation.json")).unwrap()).unwrap();
     assert_eq!(json["cells"].as_array().unwrap().len(), 16);
+    // The table as a chart: 16 cells, our success bar and interval in each, the paper's two
+    // bars in the 12 cells it has.
+    let chart = figure(dir.path(), "ablation");
+    assert_eq!(chart.matches(r#"class="bar paper""#).count(), 24, "{chart}");
+    assert_eq!(chart.matches(r#"class="ci""#).count(), 16);
+    assert!(chart.matches(r#"class="bar ours""#).count() >= 16);
+    // The first hard world's trajectories: GT, Local and GLIDE.
+    let tracks = figure(dir.path(), "trajectories-hard-1");
+    assert_eq!(tracks.matches("<polyline").count(), 3, "{tracks}");
+}
+
+/// `dir/stem.svg`, checked to parse as SVG, and `dir/stem.png`, checked to decode to the
+/// SVG's size at the 1.5 scale it is drawn at.
+fn figure(dir: &Path, stem: &str) -> String {
+    let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap_or_else(|e| panic!("{stem}.svg: {e}"));
+    let tree = resvg::usvg::Tree::from_str(&svg, &resvg::usvg::Options::default())
+        .unwrap_or_else(|e| panic!("{stem}.svg does not parse: {e}"));
+    let png = image::load_from_memory(&std::fs::read(dir.join(format!("{stem}.png"))).unwrap())
+        .unwrap_or_else(|e| panic!("{stem}.png does not decode: {e}"));
+    let size = tree.size();
+    assert_eq!(
+        (png.width(), png.height()),
+        ((size.width() * 1.5).round() as u32, (size.height() * 1.5).round() as u32),
+        "{stem}"
+    );
+    svg
+}
+
+#[test]
+fn glide_ablation_runs_table_ii_on_the_hardware_scenes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = glide()
+        .args(["ablation", "--scenes", "hardware", "--trials", "1", "--jobs", "2", "--quiet", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        stdout.contains("Table II") && stdout.contains("U corridor") && stdout.contains("line barrier"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("[ 102.4]"), "the paper's figures beside ours: {stdout}");
+    let csv = std::fs::read_to_string(dir.path().join("ablation-hardware.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 6, "a header and 2 scenes x 3 settings");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("ablation-hardware.json")).unwrap()).unwrap();
+    let cells = json["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 6);
+    assert!(cells.iter().all(|c| c["paper"]["distance_m"].is_f64() && c["success_ci95_pct"].is_array()));
+    let chart = figure(dir.path(), "ablation-hardware");
+    assert_eq!(chart.matches(r#"class="bar paper""#).count(), 12);
+    assert_eq!(chart.matches(r#"class="ci""#).count(), 6);
+    for scene in ["u-corridor", "linear-barrier"] {
+        let tracks = figure(dir.path(), &format!("trajectories-{scene}"));
+        assert_eq!(tracks.matches("<polyline").count(), 3, "{scene}");
+    }
+}
+
+#[test]
+fn glide_ablation_names_a_figure_world_it_cannot_read() {
+    let out = glide().args(["ablation", "--figure-world", "no/such/world.toml", "--quiet"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("no/such/world.toml"), "{stderr}");
 }

@@ -8,8 +8,10 @@
 //!   of the scout's obstacle detector, which the scout's geolocation core turns into
 //!   reports), [`camera`] (the rendered nadir camera).
 //! - [`mission`]: the lock-step mission loop that calls the same pure cores the actors wrap;
-//!   [`ablation`]: the paper's Table I; [`svg`]: the picture of a run; [`fleet_link`]: the
-//!   in-memory link between the simulated vehicles.
+//!   [`ablation`]: the paper's Table I; [`hardware`]: its Table II on the hardware scenes'
+//!   world files; [`svg`]: the picture of a run; [`figures`]: the tables as bar charts and
+//!   the settings' trajectories on one world; [`fleet_link`]: the in-memory link between the
+//!   simulated vehicles.
 
 #![warn(missing_docs, unreachable_pub)]
 
@@ -17,13 +19,17 @@ pub mod ablation;
 pub mod aerial_detector;
 pub mod boundaries;
 pub mod camera;
+pub mod cell_stats;
 pub mod config;
 pub mod drive;
+pub mod figures;
 pub mod fleet_link;
 pub mod generator;
 pub mod geometry;
+pub mod hardware;
 pub mod mission;
 pub mod paper;
+mod pool;
 pub mod scout;
 pub mod scout_stack;
 pub mod sensors;

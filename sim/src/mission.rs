@@ -145,6 +145,8 @@ pub struct MissionResult {
 /// What a run keeps besides its result, for pictures and logs.
 #[derive(Debug, Clone, Default)]
 pub struct MissionTrace {
+    /// Where the ground vehicle started (the world's start, jittered).
+    pub start: Point2,
     /// The ground vehicle's positions, every few steps.
     pub ugv: Vec<Point2>,
     /// The scout's ground track, every few steps.
@@ -323,7 +325,7 @@ impl<'w> Mission<'w> {
             remaining: world.victims.clone(),
             judged: (0, 0),
             hash: Fnv::new(),
-            trace: MissionTrace::default(),
+            trace: MissionTrace { start: start.position(), ..MissionTrace::default() },
         }
     }
 

@@ -1,9 +1,10 @@
-//! The paper's Table I, cell by cell (`../shared/DESIGN.md` §1): what `glide ablation`
-//! prints beside its own figures.
+//! The paper's Table I (simulation) and Table II (hardware), cell by cell
+//! (`../shared/DESIGN.md` §1): what `glide ablation` prints beside its own figures.
 
 use serde::{Deserialize, Serialize};
 
 use crate::generator::Difficulty;
+use crate::hardware::Scene;
 use crate::Setting;
 
 /// One cell of the paper's table.
@@ -45,6 +46,21 @@ pub fn table1(difficulty: Difficulty, lambda: f64, setting: Setting) -> Option<P
     }
 }
 
+/// The paper's Table II (hardware, λ 1.0) for a scene and setting; `None` for a setting the
+/// paper did not run.
+pub fn table2(scene: Scene, setting: Setting) -> Option<PaperCell> {
+    let cell = |duration_s, distance_m, success_pct| Some(PaperCell { duration_s, distance_m, success_pct });
+    match (scene, setting) {
+        (_, Setting::LocalWindow) => None,
+        (Scene::UCorridor, Setting::Gt) => cell(43.9, 102.40, 100.0),
+        (Scene::UCorridor, Setting::Local) => cell(51.27, 117.8, 20.0),
+        (Scene::UCorridor, Setting::Glide) => cell(47.17, 106.20, 100.0),
+        (Scene::LineBarrier, Setting::Gt) => cell(44.70, 87.59, 100.0),
+        (Scene::LineBarrier, Setting::Local) => cell(56.70, 146.45, 60.0),
+        (Scene::LineBarrier, Setting::Glide) => cell(50.29, 108.73, 100.0),
+    }
+}
+
 /// The Wilson score interval of `successes` out of `trials` at 95 % confidence, percent.
 pub fn wilson_95(successes: usize, trials: usize) -> [f64; 2] {
     if trials == 0 {
@@ -62,7 +78,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_cell_of_the_table_is_there_and_wilson_matches_a_worked_example() {
+    fn every_cell_of_both_tables_is_there_and_wilson_matches_a_worked_example() {
         for d in Difficulty::ALL {
             for l in [1.0, 2.5] {
                 for s in [Setting::Gt, Setting::Local, Setting::Glide] {
@@ -76,6 +92,14 @@ mod tests {
         let [lo, hi] = wilson_95(38, 40);
         assert!((lo - 83.5).abs() < 0.1 && (hi - 98.6).abs() < 0.1, "{lo} {hi}");
         assert_eq!(wilson_95(0, 0), [0.0, 100.0]);
+        for scene in Scene::ALL {
+            for s in [Setting::Gt, Setting::Local, Setting::Glide] {
+                assert!(table2(scene, s).is_some(), "{scene:?} {s:?}");
+            }
+            assert_eq!(table2(scene, Setting::LocalWindow), None);
+        }
+        assert_eq!(table2(Scene::LineBarrier, Setting::Local).unwrap().distance_m, 146.45);
+        assert_eq!(table2(Scene::UCorridor, Setting::Gt).unwrap().distance_m, 102.40);
         let [lo, hi] = wilson_95(40, 40);
         assert!(hi == 100.0 && (lo - 91.2).abs() < 0.1, "{lo}");
     }

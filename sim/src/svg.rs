@@ -29,30 +29,132 @@ pub struct Picture<'a> {
 const SCALE: f64 = 5.0;
 const MARGIN: f64 = 20.0;
 
+/// A world drawn to scale: world metres (y up) to picture pixels (y down), with a title line
+/// above and a legend line below.
+pub(crate) struct Canvas {
+    /// The world's extent, metres.
+    bounds_m: [f64; 2],
+    /// Picture width, pixels.
+    pub(crate) width: f64,
+    /// Picture height, pixels.
+    pub(crate) height: f64,
+}
+
+impl Canvas {
+    /// The canvas of `world`.
+    pub(crate) fn new(world: &World) -> Canvas {
+        let [w, h] = world.bounds_m;
+        Canvas { bounds_m: world.bounds_m, width: w * SCALE + 2.0 * MARGIN, height: h * SCALE + 2.0 * MARGIN + 40.0 }
+    }
+
+    /// World (x, y) to pixels.
+    pub(crate) fn px(&self, p: Point2) -> (f64, f64) {
+        (MARGIN + p.x * SCALE, MARGIN + 30.0 + (self.bounds_m[1] - p.y) * SCALE)
+    }
+
+    /// The document's opening, the white background, the title and the world's extent.
+    pub(crate) fn open(&self, s: &mut String, title: &str) {
+        let (pw, ph) = (self.width, self.height);
+        let _ = writeln!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw:.0}" height="{ph:.0}" viewBox="0 0 {pw:.0} {ph:.0}">"#
+        );
+        let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#ffffff"/>"##);
+        let _ = writeln!(
+            s,
+            r##"<text x="{MARGIN}" y="20" font-family="sans-serif" font-size="14" fill="#222">{}</text>"##,
+            escape(title)
+        );
+        let [w, h] = self.bounds_m;
+        let (ox, oy) = self.px(Point2::new(0.0, h));
+        let _ = writeln!(
+            s,
+            r##"<rect x="{ox:.1}" y="{oy:.1}" width="{:.1}" height="{:.1}" fill="#f4f4f4" stroke="#999"/>"##,
+            w * SCALE,
+            h * SCALE
+        );
+    }
+
+    /// The true obstacles, outlined.
+    pub(crate) fn obstacles(&self, s: &mut String, world: &World) {
+        for ring in &world.obstacles {
+            let _ = writeln!(
+                s,
+                r##"<polygon points="{}" fill="none" stroke="#333" stroke-width="1.5"/>"##,
+                self.points(ring)
+            );
+        }
+    }
+
+    /// A track as a polyline (nothing for fewer than two points).
+    pub(crate) fn track(&self, s: &mut String, track: &[Point2], colour: &str, width: f64, dash: &str) {
+        if track.len() > 1 {
+            let _ = writeln!(
+                s,
+                r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-dasharray="{dash}"/>"#,
+                self.points(track)
+            );
+        }
+    }
+
+    /// The start (a green dot) and the victims (purple rings).
+    pub(crate) fn markers(&self, s: &mut String, start: Point2, victims: &[Point2]) {
+        let (sx, sy) = self.px(start);
+        let _ = writeln!(s, r##"<circle cx="{sx:.1}" cy="{sy:.1}" r="5" fill="#27ae60"/>"##);
+        for v in victims {
+            let (vx, vy) = self.px(*v);
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{vx:.1}" cy="{vy:.1}" r="6" fill="none" stroke="#8e44ad" stroke-width="2.5"/>"##
+            );
+        }
+    }
+
+    /// A cross where a vehicle stopped.
+    pub(crate) fn cross(&self, s: &mut String, at: Point2, colour: &str) {
+        let (x, y) = self.px(at);
+        let _ = writeln!(
+            s,
+            r#"<path d="M{} {} L{} {} M{} {} L{} {}" stroke="{colour}" stroke-width="3"/>"#,
+            x - 7.0,
+            y - 7.0,
+            x + 7.0,
+            y + 7.0,
+            x - 7.0,
+            y + 7.0,
+            x + 7.0,
+            y - 7.0
+        );
+    }
+
+    /// The legend line at the bottom, `(colour, label)` swatches `spacing` pixels apart, and
+    /// the document's end.
+    pub(crate) fn close(&self, s: &mut String, legend: &[(&str, &str)], spacing: f64) {
+        let ly = self.height - 8.0;
+        for (i, (colour, label)) in legend.iter().enumerate() {
+            let x = MARGIN + i as f64 * spacing;
+            let _ = writeln!(
+                s,
+                r##"<rect x="{x}" y="{}" width="12" height="12" fill="{colour}"/><text x="{}" y="{ly}" font-family="sans-serif" font-size="12" fill="#222">{}</text>"##,
+                ly - 10.0,
+                x + 16.0,
+                escape(label)
+            );
+        }
+        s.push_str("</svg>\n");
+    }
+
+    fn points(&self, pts: &[Point2]) -> String {
+        let pts: Vec<String> = pts.iter().map(|p| self.px(*p)).map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
+        pts.join(" ")
+    }
+}
+
 /// Render `world` and `pic` as an SVG document.
 pub fn render(world: &World, pic: &Picture<'_>) -> String {
-    let [w, h] = world.bounds_m;
-    let (pw, ph) = (w * SCALE + 2.0 * MARGIN, h * SCALE + 2.0 * MARGIN + 40.0);
-    // World (x, y) → pixels, y up.
-    let px = |p: Point2| (MARGIN + p.x * SCALE, MARGIN + 30.0 + (h - p.y) * SCALE);
+    let canvas = Canvas::new(world);
     let mut s = String::with_capacity(64 * 1024);
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw:.0}" height="{ph:.0}" viewBox="0 0 {pw:.0} {ph:.0}">"#
-    );
-    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#ffffff"/>"##);
-    let _ = writeln!(
-        s,
-        r##"<text x="{MARGIN}" y="20" font-family="sans-serif" font-size="14" fill="#222">{}</text>"##,
-        escape(&pic.title)
-    );
-    let (ox, oy) = px(Point2::new(0.0, h));
-    let _ = writeln!(
-        s,
-        r##"<rect x="{ox:.1}" y="{oy:.1}" width="{:.1}" height="{:.1}" fill="#f4f4f4" stroke="#999"/>"##,
-        w * SCALE,
-        h * SCALE
-    );
+    canvas.open(&mut s, &pic.title);
     if let Some((cells, cw, ch, res)) = pic.known {
         for (state, colour) in [(CellState::Free, "#dfeedd"), (CellState::Occupied, "#e8a33d")] {
             let _ = write!(s, r#"<g fill="{colour}" shape-rendering="crispEdges">"#);
@@ -67,7 +169,7 @@ pub fn render(world: &World, pic: &Picture<'_>) -> String {
                     while col < cw && cells[row * cw + col] == state as u8 {
                         col += 1;
                     }
-                    let (x, y) = px(Point2::new(start as f64 * res, (row + 1) as f64 * res));
+                    let (x, y) = canvas.px(Point2::new(start as f64 * res, (row + 1) as f64 * res));
                     let _ = write!(
                         s,
                         r#"<rect x="{x:.1}" y="{y:.1}" width="{:.1}" height="{:.1}"/>"#,
@@ -79,66 +181,29 @@ pub fn render(world: &World, pic: &Picture<'_>) -> String {
             let _ = writeln!(s, "</g>");
         }
     }
-    for ring in &world.obstacles {
-        let pts: Vec<String> = ring.iter().map(|p| px(*p)).map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
-        let _ = writeln!(s, r##"<polygon points="{}" fill="none" stroke="#333" stroke-width="1.5"/>"##, pts.join(" "));
-    }
-    for (track, colour, width, dash) in [(pic.scout, "#2b7bd6", 1.5, "6,4"), (pic.ugv, "#c0392b", 2.5, "none")] {
-        if track.len() > 1 {
-            let pts: Vec<String> = track.iter().map(|p| px(*p)).map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
-            let _ = writeln!(
-                s,
-                r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-dasharray="{dash}"/>"#,
-                pts.join(" ")
-            );
-        }
-    }
-    let (sx, sy) = px(world.start.position());
-    let _ = writeln!(s, r##"<circle cx="{sx:.1}" cy="{sy:.1}" r="5" fill="#27ae60"/>"##);
-    for v in &world.victims {
-        let (vx, vy) = px(*v);
-        let _ = writeln!(
-            s,
-            r##"<circle cx="{vx:.1}" cy="{vy:.1}" r="6" fill="none" stroke="#8e44ad" stroke-width="2.5"/>"##
-        );
-    }
+    canvas.obstacles(&mut s, world);
+    canvas.track(&mut s, pic.scout, "#2b7bd6", 1.5, "6,4");
+    canvas.track(&mut s, pic.ugv, "#c0392b", 2.5, "none");
+    canvas.markers(&mut s, world.start.position(), &world.victims);
     if let Some(f) = pic.failure_at {
-        let (x, y) = px(f);
-        let _ = writeln!(
-            s,
-            r##"<path d="M{} {} L{} {} M{} {} L{} {}" stroke="#000" stroke-width="3"/>"##,
-            x - 7.0,
-            y - 7.0,
-            x + 7.0,
-            y + 7.0,
-            x - 7.0,
-            y + 7.0,
-            x + 7.0,
-            y - 7.0
-        );
+        canvas.cross(&mut s, f, "#000");
     }
-    let ly = ph - 8.0;
-    let legend = [
-        ("#c0392b", "ground vehicle"),
-        ("#2b7bd6", "terrain scout"),
-        ("#e8a33d", "known occupied"),
-        ("#dfeedd", "known free"),
-        ("#333", "true obstacles"),
-    ];
-    for (i, (colour, label)) in legend.iter().enumerate() {
-        let x = MARGIN + i as f64 * 140.0;
-        let _ = writeln!(
-            s,
-            r##"<rect x="{x}" y="{}" width="12" height="12" fill="{colour}"/><text x="{}" y="{ly}" font-family="sans-serif" font-size="12" fill="#222">{label}</text>"##,
-            ly - 10.0,
-            x + 16.0
-        );
-    }
-    s.push_str("</svg>\n");
+    canvas.close(
+        &mut s,
+        &[
+            ("#c0392b", "ground vehicle"),
+            ("#2b7bd6", "terrain scout"),
+            ("#e8a33d", "known occupied"),
+            ("#dfeedd", "known free"),
+            ("#333", "true obstacles"),
+        ],
+        140.0,
+    );
     s
 }
 
-fn escape(t: &str) -> String {
+/// `t` with the characters XML reserves in text escaped.
+pub(crate) fn escape(t: &str) -> String {
     t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
