@@ -4,22 +4,13 @@
 //! the rectangles drawn in it.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::time::{Duration, Instant};
 
 mod support;
-use support::{run_simulated, status, Guard};
-
-/// Liveness deadline for the real processes: generous, never a speed assertion.
-const DEADLINE: Duration = Duration::from_secs(90);
+use support::{counter, root, run_simulated, stop, until};
 
 /// Targets of the squares model: red, green, blue rectangles (x1, y1, x2, y2), on grey.
 const TARGETS: [([u32; 4], [u8; 3]); 3] =
     [([20, 30, 80, 110], [235, 25, 20]), ([300, 200, 400, 260], [20, 230, 30]), ([560, 400, 640, 480], [25, 30, 240])];
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn write_frame(path: &Path) {
     let img = image::RgbImage::from_fn(640, 480, |x, y| {
@@ -52,39 +43,6 @@ fn config(dir: &Path) -> PathBuf {
     )
     .unwrap();
     path
-}
-
-fn until(config: &Path, what: &str, pred: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let end = Instant::now() + DEADLINE;
-    loop {
-        if let Some(s) = status(config) {
-            if pred(&s) {
-                return s;
-            }
-        }
-        assert!(Instant::now() < end, "{what}: not within {DEADLINE:?}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
-
-fn counter(s: &serde_json::Value, path: &str, name: &str) -> u64 {
-    let actors = s["actors"].as_array().unwrap();
-    let a = actors.iter().find(|a| a["path"] == path).unwrap_or_else(|| panic!("{path} in {s}"));
-    a["counters"][name].as_u64().unwrap_or(0)
-}
-
-fn stop(mut guard: Guard) {
-    let mut child = guard.0.take().unwrap();
-    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
-    let end = Instant::now() + DEADLINE;
-    loop {
-        if let Some(code) = child.try_wait().unwrap() {
-            assert!(code.success(), "glide run exited with {code}");
-            return;
-        }
-        assert!(Instant::now() < end, "glide run did not stop");
-        std::thread::sleep(Duration::from_millis(50));
-    }
 }
 
 #[test]

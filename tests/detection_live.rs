@@ -4,28 +4,20 @@
 //! next frame is processed; a missing model is an alarm while the rest of the vehicle runs.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use glide_messages::shm::{ImageHeader, PixelFormat};
 use glide_runtime::shm::{ImagePublisher, ShmConfig, ShmNode};
 
 mod support;
-use support::{run_simulated, status, Guard};
-
-/// Liveness deadline for the real processes: generous, never a speed assertion.
-const DEADLINE: Duration = Duration::from_secs(90);
+use support::{actor, root, run_simulated, stop, until, Guard};
 
 const W: u32 = 640;
 const H: u32 = 480;
 /// Targets of model (a): red, green, blue rectangles (x1, y1, x2, y2).
 const TARGETS: [[u32; 4]; 3] = [[20, 30, 80, 110], [300, 200, 400, 260], [560, 400, 640, 480]];
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn frame() -> Vec<u8> {
     let colours = [[235u8, 25, 20], [20, 230, 30], [25, 30, 240]];
@@ -109,39 +101,8 @@ fn run(config: &Path, log: &Path, crash_file: &Path) -> Guard {
     run_simulated(config, Some(log), &[("GLIDE_DETECTION_TEST_CRASH_FILE", crash_file)])
 }
 
-fn until(config: &Path, what: &str, pred: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let end = Instant::now() + DEADLINE;
-    loop {
-        if let Some(s) = status(config) {
-            if pred(&s) {
-                return s;
-            }
-        }
-        assert!(Instant::now() < end, "{what}: not within {DEADLINE:?}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
-
-fn actor<'a>(s: &'a serde_json::Value, path: &str) -> &'a serde_json::Value {
-    s["actors"].as_array().unwrap().iter().find(|a| a["path"] == path).unwrap_or_else(|| panic!("{path} in {s}"))
-}
-
 fn processed(s: &serde_json::Value) -> u64 {
     actor(s, "uav-search/detection")["counters"]["processed"].as_u64().unwrap_or(0)
-}
-
-fn stop(mut guard: Guard) {
-    let mut child = guard.0.take().unwrap();
-    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
-    let end = Instant::now() + DEADLINE;
-    loop {
-        if let Some(code) = child.try_wait().unwrap() {
-            assert!(code.success(), "glide run exited with {code}");
-            return;
-        }
-        assert!(Instant::now() < end, "glide run did not stop");
-        std::thread::sleep(Duration::from_millis(50));
-    }
 }
 
 #[test]

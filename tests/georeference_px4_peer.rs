@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use glide_autopilot::clock::monotonic_us;
 use glide_messages::geometry::{Point2, Pose2};
@@ -25,16 +25,13 @@ use glide_sim::geometry::Aabb;
 use glide_sim::World;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 
-/// Liveness deadline for the real processes: generous, never a speed assertion.
-const DEADLINE: Duration = Duration::from_secs(90);
+mod support;
+use support::{counter, root, run_live, until};
+
 /// How far the reported victim may lie from the truth, metres.
 const TOLERANCE_M: f64 = 0.5;
 /// The peer's telemetry lag behind the frames, milliseconds.
 const LAG_MS: u32 = 30;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// Kills a child process when the test ends, however it ends.
 struct Kill(Child);
@@ -107,35 +104,6 @@ fn config(dir: &Path, port: u16, prefix: &str) -> PathBuf {
     path
 }
 
-fn status(config: &Path) -> Option<serde_json::Value> {
-    let out = Command::new(env!("CARGO_BIN_EXE_glide"))
-        .args(["status", "--json", "--config", config.to_str().unwrap()])
-        .output()
-        .ok()?;
-    out.status.success().then(|| serde_json::from_slice(&out.stdout).ok()).flatten()
-}
-
-fn until(config: &Path, what: &str, pred: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
-    let end = Instant::now() + DEADLINE;
-    loop {
-        if let Some(s) = status(config) {
-            if pred(&s) {
-                return s;
-            }
-        }
-        assert!(Instant::now() < end, "{what}: not within {DEADLINE:?}");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-}
-
-fn counter(s: &serde_json::Value, path: &str, name: &str) -> u64 {
-    s["actors"]
-        .as_array()
-        .and_then(|a| a.iter().find(|a| a["path"] == path))
-        .and_then(|a| a["counters"][name].as_u64())
-        .unwrap_or(0)
-}
-
 fn last_victim(s: &serde_json::Value) -> Option<Point2> {
     let v = &s["panels"]["geolocation"]["last_victim"];
     Some(Point2::new(v["east_m"].as_f64()?, v["north_m"].as_f64()?))
@@ -191,15 +159,7 @@ fn a_victim_rendered_from_the_peers_true_pose_is_reported_within_half_a_metre() 
     let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     let prefix = format!("glide/px4peer-{}/uav-search", std::process::id());
     let cfg = config(dir.path(), port, &prefix);
-    let log = std::fs::File::create(dir.path().join("glide.log")).unwrap();
-    let _glide = Kill(
-        Command::new(env!("CARGO_BIN_EXE_glide"))
-            .args(["run", "--config", cfg.to_str().unwrap()])
-            .stdout(Stdio::null())
-            .stderr(log)
-            .spawn()
-            .unwrap(),
-    );
+    let _glide = run_live(&cfg, Some(&dir.path().join("glide.log")));
     let (_peer, offset_us) = spawn_peer(port);
     let (victim, stop) = (Arc::new(Mutex::new(None)), Arc::new(AtomicBool::new(false)));
     let cam = {

@@ -5,21 +5,14 @@
 //! the field's victim back where the world has it.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 use glide_messages::geometry::Point2;
 
 mod support;
-use support::{run_simulated, status};
+use support::{counter, root, run_simulated, until};
 
-/// Liveness deadline for the real process: generous, never a speed assertion.
-const DEADLINE: Duration = Duration::from_secs(90);
 /// The victim in the open field, ENU metres.
 const VICTIM: Point2 = Point2::new(53.0, 47.5);
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn config(dir: &Path) -> PathBuf {
     let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
@@ -47,29 +40,12 @@ fn config(dir: &Path) -> PathBuf {
     path
 }
 
-fn counter(s: &serde_json::Value, path: &str, name: &str) -> u64 {
-    s["actors"]
-        .as_array()
-        .and_then(|a| a.iter().find(|a| a["path"] == path))
-        .and_then(|a| a["counters"][name].as_u64())
-        .unwrap_or(0)
-}
-
 #[test]
 fn the_rendered_cameras_victim_is_georeferenced_where_the_world_has_it() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = config(dir.path());
     let _glide = run_simulated(&cfg, Some(&dir.path().join("glide.log")), &[]);
-    let end = Instant::now() + DEADLINE;
-    let s = loop {
-        if let Some(s) = status(&cfg) {
-            if s["panels"]["geolocation"]["last_victim"].is_object() {
-                break s;
-            }
-        }
-        assert!(Instant::now() < end, "no victim reported within {DEADLINE:?}: {:?}", status(&cfg));
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let s = until(&cfg, "a victim reported", |s| s["panels"]["geolocation"]["last_victim"].is_object());
     let v = &s["panels"]["geolocation"]["last_victim"];
     let got = Point2::new(v["east_m"].as_f64().unwrap(), v["north_m"].as_f64().unwrap());
     let error = got.distance(VICTIM);

@@ -1,7 +1,18 @@
-//! What the end-to-end tests that drive a `glide run` process share.
+//! What the end-to-end tests that drive a `glide run` process share. Each test binary uses
+//! some of it.
+#![allow(dead_code)]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Liveness deadline for the real processes: generous, never a speed assertion.
+pub(crate) const DEADLINE: Duration = Duration::from_secs(90);
+
+/// The repository's root.
+pub(crate) fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
 
 /// Kill the child if the test fails before it is stopped.
 pub(crate) struct Guard(pub(crate) Option<Child>);
@@ -30,16 +41,65 @@ pub(crate) fn status(config: &Path) -> Option<serde_json::Value> {
 /// Start `glide run --simulate --config CONFIG` with `env` added to its environment, its
 /// log (stderr) going to `log` when given.
 pub(crate) fn run_simulated(config: &Path, log: Option<&Path>, env: &[(&str, &Path)]) -> Guard {
+    run_glide(&["run", "--simulate"], config, log, env)
+}
+
+/// Start `glide run --config CONFIG` on the real interfaces it names.
+pub(crate) fn run_live(config: &Path, log: Option<&Path>) -> Guard {
+    run_glide(&["run"], config, log, &[])
+}
+
+fn run_glide(args: &[&str], config: &Path, log: Option<&Path>, env: &[(&str, &Path)]) -> Guard {
     let stderr = match log {
         Some(path) => Stdio::from(std::fs::File::create(path).unwrap()),
         None => Stdio::null(),
     };
     let child = Command::new(env!("CARGO_BIN_EXE_glide"))
-        .args(["run", "--simulate", "--config", config.to_str().unwrap()])
+        .args(args)
+        .args(["--config", config.to_str().unwrap()])
         .envs(env.iter().copied())
         .stdout(Stdio::null())
         .stderr(stderr)
         .spawn()
         .unwrap();
     Guard(Some(child))
+}
+
+/// `glide status --json` of `config`'s vehicle once `pred` holds, within [`DEADLINE`].
+pub(crate) fn until(config: &Path, what: &str, pred: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
+    let end = Instant::now() + DEADLINE;
+    loop {
+        if let Some(s) = status(config) {
+            if pred(&s) {
+                return s;
+            }
+        }
+        assert!(Instant::now() < end, "{what}: not within {DEADLINE:?}: {:?}", status(config));
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// The actor at `path` in a status document.
+pub(crate) fn actor<'a>(s: &'a serde_json::Value, path: &str) -> &'a serde_json::Value {
+    s["actors"].as_array().unwrap().iter().find(|a| a["path"] == path).unwrap_or_else(|| panic!("{path} in {s}"))
+}
+
+/// Counter `name` of the actor at `path` (0 while the actor has not counted it).
+pub(crate) fn counter(s: &serde_json::Value, path: &str, name: &str) -> u64 {
+    actor(s, path)["counters"][name].as_u64().unwrap_or(0)
+}
+
+/// SIGTERM the vehicle and wait for it to exit cleanly, within [`DEADLINE`].
+pub(crate) fn stop(mut guard: Guard) {
+    let mut child = guard.0.take().unwrap();
+    assert!(Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap().success());
+    let end = Instant::now() + DEADLINE;
+    loop {
+        if let Some(code) = child.try_wait().unwrap() {
+            assert!(code.success(), "glide run exited with {code}");
+            return;
+        }
+        assert!(Instant::now() < end, "glide run did not stop");
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
