@@ -150,11 +150,13 @@ impl VehicleConfig {
     fn with_fleet(path: &Path) -> impl FnOnce(&mut Self) -> Result<(), ConfigError> + '_ {
         move |cfg| {
             cfg.fleet = FleetConfig::load_named(path, cfg.fleet_file.as_deref())?;
-            // The detector's files are relative to this file; its class map defaults to the role's.
+            // The detector's and the mission's files are relative to this file; the detector's
+            // class map defaults to the role's.
             let dir = path.parent().unwrap_or(Path::new("."));
             cfg.detection = cfg.detection.clone().resolved(dir);
             cfg.camera = cfg.camera.clone().resolved(dir);
             cfg.camera_source = cfg.camera_source.clone().resolved(dir);
+            cfg.autopilot = cfg.autopilot.clone().resolved(dir);
             if cfg.detection.classes.is_empty() {
                 cfg.detection.classes = match cfg.role() {
                     Role::UavScout => glide_detection::obstacle_classes(),

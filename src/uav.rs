@@ -1,5 +1,6 @@
-//! The UAVs' children: the PX4 bridge (telemetry for the search UAV; offboard flight for the
-//! scout, from the `ScoutTask`s it receives over the link), the built-in camera source when
+//! The UAVs' children: the PX4 bridge (telemetry, and with `[autopilot.mission]` the survey
+//! PX4 flies in AUTO.MISSION, for the search UAV; offboard flight for the scout, from the
+//! `ScoutTask`s it receives over the link), the built-in camera source when
 //! one is configured, the detector and georeferencing, and, under `--simulate`, the
 //! simulated PX4 it talks MAVLink to over UDP.
 
@@ -21,7 +22,7 @@ use ractor::{Actor, ActorProcessingErr, ActorRef};
 use tokio::task::JoinHandle;
 
 use glide_autopilot::clock::monotonic_us;
-use glide_autopilot::OffboardPhase;
+use glide_autopilot::{MissionPhase, OffboardPhase};
 use glide_heartbeat::{StateBoard, StateSnapshot};
 use glide_messages::wire::VehicleMode;
 use glide_messages::Pose2;
@@ -65,6 +66,9 @@ pub(crate) enum UavError {
     /// The simulated world the rendered camera draws.
     #[error("[live] world: {0}")]
     World(String),
+    /// The survey mission.
+    #[error("autopilot.mission: {0}")]
+    Mission(#[from] glide_autopilot::mission::MissionError),
 }
 
 impl UavParts {
@@ -90,6 +94,9 @@ pub(crate) fn children(
 ) -> Result<UavParts, UavError> {
     let vehicle = link.vehicle();
     let handle = AutopilotHandle::new(cfg.autopilot.clone(), &cfg.fleet.datum)?;
+    if cfg.autopilot.mission.enabled {
+        handle.set_mission(mission(cfg)?);
+    }
     let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?);
     let mut children = Vec::new();
     if hardware == Hardware::Simulated {
@@ -128,6 +135,18 @@ pub(crate) fn children(
         children.push(detection_child(cfg, readiness, geolocation.clone())?);
     }
     Ok(UavParts { children, hold, autopilot, geolocation })
+}
+
+/// The mission `[autopilot.mission]` asks for: its plan file, else a survey over the
+/// geofence (the UAV's own, else the fleet's area) spaced by the `[camera]`'s footprint.
+fn mission(cfg: &VehicleConfig) -> Result<glide_autopilot::Mission, UavError> {
+    let i = cfg.camera.model()?.intrinsics;
+    let hfov_rad = 2.0 * (f64::from(i.width) / (2.0 * i.fx)).atan();
+    let fence = cfg.autopilot.offboard.geofence();
+    let m = glide_autopilot::mission::load(&cfg.autopilot.mission, fence.as_ref(), hfov_rad, &cfg.fleet.datum)?;
+    let source = cfg.autopilot.mission.plan.as_ref().map_or("generated survey".into(), |p| p.display().to_string());
+    tracing::info!(items = m.count(), %source, "mission ready: uploaded once PX4 answers");
+    Ok(m)
 }
 
 /// The geolocation child's name.
@@ -263,7 +282,7 @@ impl Actor for TasksActor {
 }
 
 /// `state`: the vehicle state the heartbeat sends, from the autopilot's telemetry (pose at
-/// now, velocity from successive positions, mode from the offboard phase). Nothing is
+/// now, velocity from successive positions, mode from the offboard or mission phase). Nothing is
 /// written while the telemetry cannot answer (no link yet, too old to extrapolate).
 fn state_child(handle: AutopilotHandle, board: StateBoard) -> ChildSpec {
     ChildSpec::new(STATE_CHILD, RestartType::Permanent, move |_ctx| Ok((StateActor, (handle.clone(), board.clone()))))
@@ -295,9 +314,9 @@ impl Actor for StateActor {
                 };
                 last = Some((now, at));
                 let (_, _, yaw) = p.attitude.euler_angles();
-                let mode = match handle.inspect(|c| c.offboard().phase()) {
-                    OffboardPhase::Active => VehicleMode::Autonomous,
-                    OffboardPhase::Released => VehicleMode::Manual,
+                let mode = match handle.inspect(|c| (c.offboard().phase(), c.mission().phase())) {
+                    (OffboardPhase::Active, _) | (_, MissionPhase::Flying) => VehicleMode::Autonomous,
+                    (OffboardPhase::Released, _) | (_, MissionPhase::Released) => VehicleMode::Manual,
                     _ => VehicleMode::Standby,
                 };
                 board.set(StateSnapshot {

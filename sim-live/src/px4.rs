@@ -1,7 +1,8 @@
 //! The `px4-sim` child of a UAV under `--simulate`: the autopilot crate's simulated PX4
 //! (`glide_autopilot::sim::SimPx4`, MAVLink at the byte level) on a UDP socket, flying the
 //! simulator's multirotor model (`glide_sim::scout::ScoutModel`, leaning into its
-//! acceleration) toward the offboard setpoint, in real time. The bridge talks to it exactly as to PX4 SITL: the configured
+//! acceleration) toward where PX4 flies (the offboard setpoint, or the current mission
+//! item in AUTO.MISSION), in real time. The bridge talks to it exactly as to PX4 SITL: the configured
 //! `udpin:HOST:PORT` is where this twin sends from an ephemeral port.
 
 use std::net::{Ipv4Addr, SocketAddr};
@@ -122,11 +123,7 @@ async fn serve(
                 let now = Instant::now();
                 let dt = now.duration_since(last).as_secs_f64().min(0.1);
                 last = now;
-                let hold = model.position;
-                let setpoint = match px4.setpoint_enu_m() {
-                    Some(sp) if px4.armed() && px4.offboard() => [sp.x, sp.y, sp.z],
-                    _ => hold,
-                };
+                let setpoint = px4.flight_setpoint_enu_m().map_or(model.position, |sp| [sp.x, sp.y, sp.z]);
                 model.step(dt, setpoint);
                 let attitude = model.attitude();
                 px4.set_pose(SimPose {

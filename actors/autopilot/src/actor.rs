@@ -83,6 +83,11 @@ impl AutopilotHandle {
         self.with(|c| c.link_state(monotonic_us()))
     }
 
+    /// The mission to upload and fly (see [`AutopilotCore::set_mission`]).
+    pub fn set_mission(&self, mission: crate::mission::Mission) {
+        self.with(|c| c.set_mission(mission));
+    }
+
     /// Run `f` on the core (tests, diagnostics).
     pub fn inspect<R>(&self, f: impl FnOnce(&AutopilotCore) -> R) -> R {
         self.with(|c| f(c))

@@ -6,8 +6,8 @@
 
 use mavlink::dialects::common::{
     MavAutopilot, MavCmd, MavFrame as CoordinateFrame, MavMessage, MavModeFlag, MavParamType, MavSensorOrientation,
-    MavState, MavType, PositionTargetTypemask, COMMAND_LONG_DATA, HEARTBEAT_DATA, PARAM_REQUEST_READ_DATA,
-    SET_POSITION_TARGET_LOCAL_NED_DATA, TIMESYNC_DATA,
+    MavState, MavType, PositionTargetTypemask, COMMAND_LONG_DATA, HEARTBEAT_DATA, MISSION_CLEAR_ALL_DATA,
+    MISSION_COUNT_DATA, PARAM_REQUEST_READ_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA, TIMESYNC_DATA,
 };
 use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader};
 use nalgebra::Vector3;
@@ -21,6 +21,11 @@ use crate::config::AutopilotConfig;
 use crate::frames;
 use crate::geodesy::FleetDatum;
 use crate::link_state::{ClockMode, LinkState, SystemLock};
+use crate::mission::controller::{
+    is_auto_mission, MissionSend, Px4Heartbeat, PX4_AUTO_SUB_MODE_MISSION, PX4_MAIN_MODE_AUTO,
+};
+use crate::mission::upload::UploadSend;
+use crate::mission::{Mission, MissionController};
 use crate::offboard::{OffboardCommand, OffboardController, OffboardInputs, VehicleStatus};
 use crate::telemetry::{local_sample_from_ned, PositionSample, TelemetryBuffer};
 use crate::vehicle_state::{px4_mode_name, LatestValues, Signing, VehicleState};
@@ -34,6 +39,11 @@ pub const FAILSAFE_PARAMS: [&str; 3] = ["COM_OF_LOSS_T", "COM_OBL_RC_ACT", "COM_
 /// Message ids whose rate is requested: ATTITUDE_QUATERNION, GLOBAL_POSITION_INT,
 /// LOCAL_POSITION_NED, DISTANCE_SENSOR, and for the status SYS_STATUS and GPS_RAW_INT.
 const STREAMED: [u32; 6] = [31, 33, 32, 132, 1, 24];
+/// MISSION_CURRENT, streamed at [`MISSION_CURRENT_INTERVAL_US`] while a mission is
+/// configured (the status panel's current item).
+const MISSION_CURRENT_ID: u32 = 42;
+/// How often MISSION_CURRENT is asked for, microseconds.
+const MISSION_CURRENT_INTERVAL_US: f32 = 1e6;
 /// GPS_GLOBAL_ORIGIN, requested once connected.
 const GPS_GLOBAL_ORIGIN_ID: u32 = 49;
 /// Failsafe parameters not answered this long after the first request are reported as
@@ -74,6 +84,9 @@ pub struct AutopilotCore {
     telemetry: TelemetryBuffer,
     clock: ClockSync,
     offboard: OffboardController,
+    mission: MissionController,
+    /// The newest heartbeat as the mission controller reads it.
+    px4_heartbeat: Option<Px4Heartbeat>,
     target: Option<(u8, u8)>,
     lock: Option<SystemLock>,
     last_heartbeat_us: Option<u64>,
@@ -103,12 +116,15 @@ impl AutopilotCore {
     pub fn new(cfg: AutopilotConfig, datum: &Datum, signer: Option<Signer>) -> Self {
         let telemetry = TelemetryBuffer::new((cfg.history_s * 1e6) as u64, (cfg.max_extrapolation_s * 1e6) as u64);
         let offboard = OffboardController::new(cfg.offboard.clone());
+        let mission = MissionController::new(cfg.mission.clone());
         Self {
             datum: FleetDatum::new(datum),
             signer,
             telemetry,
             clock: ClockSync::new(16, MAX_SYNC_RTT_US),
             offboard,
+            mission,
+            px4_heartbeat: None,
             target: (cfg.target_system_id != 0).then_some((cfg.target_system_id, cfg.target_component_id)),
             lock: (cfg.target_system_id != 0).then_some(SystemLock::Configured),
             last_heartbeat_us: None,
@@ -144,6 +160,17 @@ impl AutopilotCore {
     /// The offboard controller (scout).
     pub fn offboard(&self) -> &OffboardController {
         &self.offboard
+    }
+
+    /// The mission controller (goal searcher).
+    pub fn mission(&self) -> &MissionController {
+        &self.mission
+    }
+
+    /// The mission to upload and fly once PX4 answers (with `mission.enabled`; before the
+    /// link comes up).
+    pub fn set_mission(&mut self, mission: Mission) {
+        self.mission.set_mission(mission);
     }
 
     /// The failsafe parameters read so far, in [`FAILSAFE_PARAMS`] order.
@@ -219,6 +246,7 @@ impl AutopilotCore {
             clock: link.clock,
             clock_offset_us: best.map(|b| b.offset_us),
             clock_offset_age_s: best.map(|b| now_us.saturating_sub(b.at_us) as f64 * 1e-6),
+            mission: self.mission.status(),
         };
         self.latest.fill(&mut s);
         s
@@ -366,6 +394,8 @@ impl AutopilotCore {
                     armed: hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
                     offboard: custom && (hb.custom_mode >> 16) & 0xff == PX4_MAIN_MODE_OFFBOARD,
                 });
+                self.px4_heartbeat =
+                    Some(Px4Heartbeat { armed, auto_mission: custom && is_auto_mission(hb.custom_mode) });
             }
             MavMessage::TIMESYNC(ts) if ts.tc1 == 0 => {
                 // PX4 syncing to us: answer with our time, its stamp echoed.
@@ -438,10 +468,57 @@ impl AutopilotCore {
             }
             MavMessage::COMMAND_ACK(ack) => {
                 tracing::debug!(command = ?ack.command, result = ?ack.result, system = header.system_id, "command ack");
+                self.mission.on_command_ack(ack.command, ack.result);
             }
+            MavMessage::MISSION_REQUEST_INT(r) if self.addressed_to_us(r.target_system, r.target_component) => {
+                let send = self.mission.on_request(r.seq, now_us)?;
+                return self.mission_message(send);
+            }
+            // The older request: answered with MISSION_ITEM_INT all the same, as the protocol allows.
+            #[allow(deprecated)]
+            MavMessage::MISSION_REQUEST(r) if self.addressed_to_us(r.target_system, r.target_component) => {
+                let send = self.mission.on_request(r.seq, now_us)?;
+                return self.mission_message(send);
+            }
+            MavMessage::MISSION_ACK(a) if self.addressed_to_us(a.target_system, a.target_component) => {
+                let send = self.mission.on_ack(a.mavtype, now_us)?;
+                return self.mission_message(send);
+            }
+            MavMessage::MISSION_CURRENT(c) => self.mission.on_current(c.seq),
+            MavMessage::MISSION_ITEM_REACHED(r) => self.mission.on_reached(r.seq),
             _ => {}
         }
         None
+    }
+
+    /// A mission message addressed to this companion (a ground station's upload on the same
+    /// link is not ours to answer).
+    fn addressed_to_us(&self, system: u8, component: u8) -> bool {
+        system == self.cfg.system_id && (component == self.cfg.component_id || component == 0)
+    }
+
+    /// The MAVLink message for a mission step, to the locked autopilot.
+    fn mission_message(&self, send: MissionSend) -> Option<MavMessage> {
+        let (sys, comp) = self.target?;
+        Some(match send {
+            MissionSend::Upload(UploadSend::ClearAll) => {
+                MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA { target_system: sys, target_component: comp })
+            }
+            MissionSend::Upload(UploadSend::Count(count)) => {
+                MavMessage::MISSION_COUNT(MISSION_COUNT_DATA { count, target_system: sys, target_component: comp })
+            }
+            MissionSend::Upload(UploadSend::Item(seq)) => self.mission.mission()?.item(seq)?.message(seq, (sys, comp)),
+            MissionSend::SetMissionMode => {
+                tracing::info!("asking PX4 for AUTO.MISSION");
+                let flag = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;
+                let (main, sub) = (PX4_MAIN_MODE_AUTO as f32, PX4_AUTO_SUB_MODE_MISSION as f32);
+                command(sys, comp, MavCmd::MAV_CMD_DO_SET_MODE, [flag, main, sub])
+            }
+            MissionSend::Arm => {
+                tracing::info!("arming for the mission");
+                command(sys, comp, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0])
+            }
+        })
     }
 
     fn geodetic_to_enu(&self, lat_e7: i32, lon_e7: i32, alt_mm: i32) -> Option<Vector3<f64>> {
@@ -468,7 +545,7 @@ impl AutopilotCore {
     }
 
     /// Periodic work at `now_us`: heartbeat, TIMESYNC, rate requests, parameter reads,
-    /// setpoints and mode commands. Returns the frames to send.
+    /// setpoints, the mission's upload resends, and mode commands. Returns the frames to send.
     pub fn tick(&mut self, now_us: u64) -> Vec<MAVLinkV2MessageRaw> {
         let mut out: Vec<MavMessage> = Vec::new();
         if Self::due(&mut self.timers.heartbeat, now_us, self.cfg.heartbeat_rate_hz) {
@@ -490,6 +567,10 @@ impl AutopilotCore {
                 for id in STREAMED {
                     out.push(command(sys, comp, MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, [id as f32, interval_us, 0.0]));
                 }
+                if self.cfg.mission.enabled {
+                    let (id, every) = (MISSION_CURRENT_ID as f32, MISSION_CURRENT_INTERVAL_US);
+                    out.push(command(sys, comp, MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, [id, every, 0.0]));
+                }
                 if self.gps_origin_enu_m.is_none() {
                     out.push(command(
                         sys,
@@ -504,6 +585,12 @@ impl AutopilotCore {
                 && Self::due(&mut self.timers.setpoint, now_us, self.cfg.offboard.setpoint_rate_hz)
             {
                 self.offboard_step(sys, comp, now_us, &mut out);
+            }
+            if self.cfg.mission.enabled {
+                let heartbeat = self.px4_heartbeat.filter(|_| self.link_state(now_us).connected);
+                for send in self.mission.tick(now_us, heartbeat) {
+                    out.extend(self.mission_message(send));
+                }
             }
         }
         out.iter().map(|m| self.encode(m)).collect()

@@ -1,11 +1,14 @@
-//! The `[autopilot]` config section: how to reach PX4, how often, signing, and the scout's
-//! offboard envelope (UAV limits from DESIGN.md §1: 5 m/s, 1 m/s vertical, 15 m altitude).
+//! The `[autopilot]` config section: how to reach PX4, how often, signing, the scout's
+//! offboard envelope (UAV limits from DESIGN.md §1: 5 m/s, 1 m/s vertical, 15 m altitude)
+//! and the goal searcher's mission (`[autopilot.mission]`, [`MissionConfig`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glide_messages::{Area, Point2};
 use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
+
+pub use crate::mission::MissionConfig;
 
 /// Everything the autopilot bridge needs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,6 +58,17 @@ pub struct AutopilotConfig {
     pub signing: SigningSection,
     /// Offboard control (scout role only).
     pub offboard: OffboardConfig,
+    /// The survey flown as a PX4 mission (goal-searching role only).
+    pub mission: MissionConfig,
+}
+
+impl AutopilotConfig {
+    /// This config with its relative paths (the mission's plan file) taken relative to
+    /// `dir`, the config file's folder.
+    pub fn resolved(mut self, dir: &Path) -> Self {
+        self.mission = self.mission.resolved(dir);
+        self
+    }
 }
 
 impl Default for AutopilotConfig {
@@ -77,6 +91,7 @@ impl Default for AutopilotConfig {
             geoid_undulation_m: 0.0,
             signing: SigningSection::default(),
             offboard: OffboardConfig::default(),
+            mission: MissionConfig::default(),
         }
     }
 }
@@ -130,7 +145,8 @@ pub struct OffboardConfig {
 }
 
 impl OffboardConfig {
-    /// The geofence: `geofence_enu_m` when given (and valid), else none.
+    /// The geofence: `geofence_enu_m` when given (and valid), else none. The mission's
+    /// items must lie inside it too.
     pub fn geofence(&self) -> Option<Area> {
         Area::new(points(&self.geofence_enu_m)).ok()
     }
@@ -204,6 +220,12 @@ impl Validate for AutopilotConfig {
         v.range("geoid_undulation_m", self.geoid_undulation_m, -120.0, 120.0);
         v.section("signing", &self.signing);
         v.section("offboard", &self.offboard);
+        v.section("mission", &self.mission);
+        v.check(
+            "mission.enabled",
+            !(self.mission.enabled && self.offboard.enabled),
+            "a UAV flies either a PX4 mission or offboard setpoints: set offboard.enabled = false",
+        );
     }
 }
 
@@ -256,8 +278,18 @@ mod tests {
         c.offboard.max_speed_mps = 9.0;
         c.offboard.geofence_enu_m = vec![[0.0, 0.0], [1.0, 0.0]];
         c.signing.required = true;
+        c.mission.enabled = true;
+        c.offboard.enabled = true;
+        c.mission.altitude_m = 40.0;
         let keys: Vec<String> = problems(&c).into_iter().map(|p| p.0).collect();
-        for k in ["connection", "offboard.max_speed_mps", "offboard.geofence_enu_m", "signing.required"] {
+        for k in [
+            "connection",
+            "offboard.max_speed_mps",
+            "offboard.geofence_enu_m",
+            "signing.required",
+            "mission.enabled",
+            "mission.altitude_m",
+        ] {
             assert!(keys.iter().any(|x| x == k), "{k} missing from {keys:?}");
         }
     }

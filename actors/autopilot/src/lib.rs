@@ -3,7 +3,8 @@
 //! Pure cores (no tokio, no ractor): [`telemetry`] answers "attitude, fleet-ENU position,
 //! height above ground at time t" by interpolation; [`clock`] maps PX4 boot time to the
 //! companion's monotonic clock (TIMESYNC, min-RTT); [`offboard`] streams the scout's
-//! setpoints and runs the mode/arm sequence; [`signing`] loads keys; [`codec`] frames and
+//! setpoints and runs the mode/arm sequence; [`mission`] builds, uploads and starts the
+//! searcher's survey as a PX4 mission; [`signing`] loads keys; [`codec`] frames and
 //! verifies; [`bridge::AutopilotCore`] ties them together, frames in and frames out.
 //! [`sim::SimPx4`] is a byte-level simulated PX4 for the lock-step simulator.
 //! [`actor`] is the thin shell on a real MAVLink connection.
@@ -21,10 +22,12 @@ pub mod geodesy;
 #[cfg(feature = "shell")]
 pub mod hold;
 pub mod link_state;
+pub mod mission;
 pub mod offboard;
 pub mod series;
 pub mod signing;
 pub mod sim;
+mod sim_mission;
 #[cfg(feature = "shell")]
 pub mod supervision;
 pub mod telemetry;
@@ -33,6 +36,7 @@ pub mod vehicle_state;
 pub use bridge::AutopilotCore;
 pub use config::{AutopilotConfig, OffboardConfig, SigningSection};
 pub use link_state::{ClockMode, LinkState, SystemLock};
+pub use mission::{Mission, MissionConfig, MissionPhase};
 pub use offboard::OffboardPhase;
 pub use telemetry::{TelemetryBuffer, TelemetryError, UavPose};
 pub use vehicle_state::VehicleState;

@@ -2,17 +2,20 @@
 //! bridge's frames and gives PX4's, with no sockets and no runtime.
 //!
 //! It answers TIMESYNC (its boot clock runs `boot_offset_us` ahead of the companion's),
-//! COMMAND_LONG (DO_SET_MODE to offboard, arm; with COMMAND_ACK), PARAM_REQUEST_READ for
-//! the failsafe parameters, records SET_POSITION_TARGET_LOCAL_NED, and encodes telemetry
+//! COMMAND_LONG (DO_SET_MODE to OFFBOARD, AUTO.MISSION, AUTO.LOITER or POSCTL, arm; with
+//! COMMAND_ACK), PARAM_REQUEST_READ for the failsafe parameters and the mission upload
+//! protocol (`sim_mission`), records SET_POSITION_TARGET_LOCAL_NED, and encodes telemetry
 //! (HEARTBEAT, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
-//! DISTANCE_SENSOR, GPS_GLOBAL_ORIGIN) from a pose the simulator sets. Flying the vehicle
-//! toward the setpoint is the simulator's vehicle model, not this endpoint's.
+//! DISTANCE_SENSOR, GPS_GLOBAL_ORIGIN, and with a mission MISSION_CURRENT and
+//! MISSION_ITEM_REACHED) from a pose the simulator sets. In AUTO.MISSION it advances through
+//! the mission as the pose reaches each item. Flying the vehicle toward
+//! [`SimPx4::flight_setpoint_enu_m`] is the simulator's vehicle model, not this endpoint's.
 
 use mavlink::dialects::common::{
     GpsFixType, MavAutopilot, MavCmd, MavDistanceSensor, MavMessage, MavModeFlag, MavParamType, MavResult,
     MavSensorOrientation, MavState, MavType, ATTITUDE_QUATERNION_DATA, COMMAND_ACK_DATA, DISTANCE_SENSOR_DATA,
     GLOBAL_POSITION_INT_DATA, GPS_GLOBAL_ORIGIN_DATA, GPS_RAW_INT_DATA, HEARTBEAT_DATA, LOCAL_POSITION_NED_DATA,
-    PARAM_VALUE_DATA, TIMESYNC_DATA,
+    MISSION_CURRENT_DATA, MISSION_ITEM_INT_DATA, MISSION_ITEM_REACHED_DATA, PARAM_VALUE_DATA, TIMESYNC_DATA,
 };
 use mavlink::MavHeader;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -23,6 +26,40 @@ use crate::bridge::PX4_MAIN_MODE_OFFBOARD;
 use crate::codec::{self, Signer};
 use crate::frames;
 use crate::geodesy::FleetDatum;
+use crate::mission::controller::{PX4_AUTO_SUB_MODE_MISSION, PX4_MAIN_MODE_AUTO};
+use crate::sim_mission::SimMission;
+
+/// PX4's main mode POSCTL.
+const PX4_MAIN_MODE_POSCTL: u32 = 3;
+/// PX4's AUTO sub-mode LOITER (hold).
+const PX4_AUTO_SUB_MODE_LOITER: u32 = 3;
+/// MISSION_CURRENT is sent at most this often, microseconds (PX4 streams it at about 1 Hz).
+const MISSION_CURRENT_PERIOD_US: u64 = 500_000;
+
+/// The simulated PX4's flight mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Px4Mode {
+    /// POSCTL: holds where it is (no pilot sticks in the simulation).
+    Position,
+    /// OFFBOARD: flies the streamed setpoint.
+    Offboard,
+    /// AUTO.MISSION: flies the uploaded mission.
+    Mission,
+    /// AUTO.LOITER: holds where it is.
+    Loiter,
+}
+
+impl Px4Mode {
+    /// The HEARTBEAT custom_mode PX4 reports for it.
+    pub fn custom_mode(self) -> u32 {
+        match self {
+            Px4Mode::Position => PX4_MAIN_MODE_POSCTL << 16,
+            Px4Mode::Offboard => PX4_MAIN_MODE_OFFBOARD << 16,
+            Px4Mode::Mission => (PX4_MAIN_MODE_AUTO << 16) | (PX4_AUTO_SUB_MODE_MISSION << 24),
+            Px4Mode::Loiter => (PX4_MAIN_MODE_AUTO << 16) | (PX4_AUTO_SUB_MODE_LOITER << 24),
+        }
+    }
+}
 
 /// The simulated vehicle's state, in the runtime's frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,6 +89,11 @@ pub struct SimPx4Config {
     pub com_of_loss_t_s: Option<f32>,
     /// COM_OBL_RC_ACT it reports.
     pub com_obl_rc_act: Option<i32>,
+    /// The most mission items it stores (a longer upload is refused: MAV_MISSION_NO_SPACE).
+    pub mission_capacity: u16,
+    /// A mission item counts as reached this close when it does not say, metres (PX4's
+    /// NAV_ACC_RAD).
+    pub acceptance_radius_m: f64,
 }
 
 impl Default for SimPx4Config {
@@ -63,6 +105,8 @@ impl Default for SimPx4Config {
             local_origin_enu_m: Vector3::zeros(),
             com_of_loss_t_s: Some(1.0),
             com_obl_rc_act: Some(0),
+            mission_capacity: 500,
+            acceptance_radius_m: 2.0,
         }
     }
 }
@@ -75,7 +119,9 @@ pub struct SimPx4 {
     signer: Option<Signer>,
     pose: SimPose,
     armed: bool,
-    offboard: bool,
+    mode: Px4Mode,
+    mission: SimMission,
+    last_mission_current_us: Option<u64>,
     setpoint_ned_m: Option<Vector3<f64>>,
     setpoints_received: u64,
     sequence: u8,
@@ -90,22 +136,59 @@ impl SimPx4 {
             attitude: UnitQuaternion::identity(),
             height_above_ground_m: 0.0,
         };
+        let datum = FleetDatum::new(&cfg.datum);
         Self {
-            datum: FleetDatum::new(&cfg.datum),
+            datum,
+            mission: SimMission::new(cfg.mission_capacity, cfg.acceptance_radius_m, datum, cfg.local_origin_enu_m),
             cfg,
             signer,
             pose,
             armed: false,
-            offboard: false,
+            mode: Px4Mode::Position,
+            last_mission_current_us: None,
             setpoint_ned_m: None,
             setpoints_received: 0,
             sequence: 0,
         }
     }
 
-    /// The simulator moved the vehicle.
+    /// The simulator moved the vehicle; flying a mission, the items it reached are done.
     pub fn set_pose(&mut self, pose: SimPose) {
         self.pose = pose;
+        if self.armed && self.mode == Px4Mode::Mission {
+            self.mission.advance(pose.position_enu_m);
+        }
+    }
+
+    /// The flight mode.
+    pub fn mode(&self) -> Px4Mode {
+        self.mode
+    }
+
+    /// The mission it stores, as received.
+    pub fn mission_items(&self) -> &[MISSION_ITEM_INT_DATA] {
+        self.mission.items()
+    }
+
+    /// The mission item it flies (or would fly) now.
+    pub fn mission_current(&self) -> u16 {
+        self.mission.current()
+    }
+
+    /// Missions uploaded to it and accepted so far.
+    pub fn missions_accepted(&self) -> u32 {
+        self.mission.downloads()
+    }
+
+    /// Where the airframe should fly now, fleet ENU: the offboard setpoint in OFFBOARD, the
+    /// current mission item in AUTO.MISSION, when armed; `None`: hold where it is.
+    pub fn flight_setpoint_enu_m(&self) -> Option<Vector3<f64>> {
+        match self.mode {
+            _ if !self.armed => None,
+            Px4Mode::Offboard => self.setpoint_enu_m(),
+            Px4Mode::Mission => self.mission.target_enu_m(self.pose.position_enu_m),
+            Px4Mode::Position | Px4Mode::Loiter => None,
+        }
     }
 
     /// Armed.
@@ -115,7 +198,7 @@ impl SimPx4 {
 
     /// In offboard mode.
     pub fn offboard(&self) -> bool {
-        self.offboard
+        self.mode == Px4Mode::Offboard
     }
 
     /// Setpoints received so far.
@@ -147,8 +230,9 @@ impl SimPx4 {
     pub fn receive(&mut self, bytes: &[u8], now_us: u64) -> Vec<Vec<u8>> {
         let mut out = Vec::new();
         for raw in codec::split_frames(bytes) {
-            let Ok((_, msg)) = codec::accept(&raw, self.signer.as_ref()) else { continue };
-            if let Some(reply) = self.answer(msg, now_us) {
+            let Ok((header, msg)) = codec::accept(&raw, self.signer.as_ref()) else { continue };
+            let peer = (header.system_id as u8, header.component_id);
+            if let Some(reply) = self.mission.receive(&msg, peer).or_else(|| self.answer(msg, now_us)) {
                 out.push(self.encode(&reply));
             }
         }
@@ -167,11 +251,7 @@ impl SimPx4 {
             }
             MavMessage::COMMAND_LONG(c) => {
                 let result = match c.command {
-                    // PX4 refuses offboard unless setpoints are streaming.
-                    MavCmd::MAV_CMD_DO_SET_MODE if self.setpoint_ned_m.is_some() => {
-                        self.offboard = (c.param2 as u32) == PX4_MAIN_MODE_OFFBOARD;
-                        MavResult::MAV_RESULT_ACCEPTED
-                    }
+                    MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32, c.param3 as u32),
                     MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
                         self.armed = c.param1 > 0.5;
                         MavResult::MAV_RESULT_ACCEPTED
@@ -204,6 +284,20 @@ impl SimPx4 {
         }
     }
 
+    /// DO_SET_MODE to PX4 main mode `main`, sub-mode `sub`. PX4 refuses OFFBOARD unless
+    /// setpoints are streaming and AUTO.MISSION without a mission.
+    fn set_mode(&mut self, main: u32, sub: u32) -> MavResult {
+        let mode = match (main, sub) {
+            (PX4_MAIN_MODE_OFFBOARD, _) if self.setpoint_ned_m.is_some() => Px4Mode::Offboard,
+            (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_MISSION) if !self.mission.items().is_empty() => Px4Mode::Mission,
+            (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_LOITER) => Px4Mode::Loiter,
+            (PX4_MAIN_MODE_POSCTL, _) => Px4Mode::Position,
+            _ => return MavResult::MAV_RESULT_DENIED,
+        };
+        self.mode = mode;
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
     /// One round of telemetry stamped at companion time `now_us`, from the current pose.
     pub fn telemetry(&mut self, now_us: u64) -> Vec<Vec<u8>> {
         let boot_ms = (self.px4_us(now_us) / 1000) as u32;
@@ -217,11 +311,9 @@ impl SimPx4 {
         if self.armed {
             base_mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
         }
-        // PX4 main modes: 3 = POSCTL, 6 = OFFBOARD.
-        let main_mode = if self.offboard { PX4_MAIN_MODE_OFFBOARD } else { 3 };
         let msgs = [
             MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                custom_mode: main_mode << 16,
+                custom_mode: self.mode.custom_mode(),
                 mavtype: MavType::MAV_TYPE_QUADROTOR,
                 autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
                 base_mode,
@@ -287,7 +379,17 @@ impl SimPx4 {
                 altitude: (oalt * 1e3).round() as i32,
             }),
         ];
-        msgs.iter().map(|m| self.encode(m)).collect()
+        let mut frames: Vec<Vec<u8>> = msgs.iter().map(|m| self.encode(m)).collect();
+        for seq in self.mission.take_reached() {
+            frames.push(self.encode(&MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq })));
+        }
+        let due = self.last_mission_current_us.is_none_or(|t| now_us.saturating_sub(t) >= MISSION_CURRENT_PERIOD_US);
+        if due && !self.mission.items().is_empty() {
+            self.last_mission_current_us = Some(now_us);
+            let seq = self.mission.current();
+            frames.push(self.encode(&MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA { seq })));
+        }
+        frames
     }
 }
 

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::link_state::{ClockMode, SystemLock};
+use crate::mission::MissionStatus;
 
 /// The latest values of the messages the status shows, as received.
 #[derive(Debug, Clone, Default)]
@@ -113,6 +114,8 @@ pub struct VehicleState {
     pub clock_offset_us: Option<i64>,
     /// Seconds since the exchange that offset comes from.
     pub clock_offset_age_s: Option<f64>,
+    /// The goal searcher's mission: state, current item, items (`None` without one).
+    pub mission: Option<MissionStatus>,
 }
 
 /// PX4's flight mode name for a HEARTBEAT custom mode (px4_custom_mode.h).

@@ -17,9 +17,13 @@ over cos(roll) cos(pitch)); GPS_RAW_INT reports a 3D fix. With --lag-ms N every 
 sent N ms after the instant it describes (stamped with that instant), as telemetry lags the
 companion's camera.
 
-It answers TIMESYNC (unless --no-timesync), COMMAND_LONG (DO_SET_MODE, ARM) and
-PARAM_REQUEST_READ, records SET_POSITION_TARGET_LOCAL_NED, and at the end prints one JSON
-line with what it saw. With --decoys, a ground station (system 255) and another vehicle's
+It answers TIMESYNC (unless --no-timesync), COMMAND_LONG (DO_SET_MODE to OFFBOARD or
+AUTO.MISSION, ARM) and PARAM_REQUEST_READ, records SET_POSITION_TARGET_LOCAL_NED, takes a
+mission upload (MISSION_COUNT, then a MISSION_REQUEST_INT per item in order, asking again
+for an item that did not come, MISSION_ACK once all are in), reports MISSION_CURRENT 0 once
+it has a mission, and at the end prints one JSON line with what it saw: each mission item
+as received, with its position brought back to fleet ENU by the inverse of the formulas
+below. With --decoys, a ground station (system 255) and another vehicle's
 PX4 (system 7) heartbeat on the same link, first and then every second.
 
 stdout: `OFFSET_US <px4 − monotonic, µs>` first, then the JSON summary.
@@ -40,6 +44,7 @@ A = 6378137.0
 E2 = 6.69437999014e-3
 ORIGIN_ENU = (5.0, 5.0, 0.0)
 OFFBOARD = 6
+AUTO, AUTO_MISSION = 4, 4
 
 
 def enu_at(t):
@@ -70,6 +75,16 @@ def geodetic(datum, enu):
     # The tangent plane falls below the ellipsoid by d²/2R: keep the point on the plane.
     alt = alt0 + u + (e * e + n * n) / (2 * r_n)
     return lat, lon, alt
+
+
+def enu_of(datum, lat, lon):
+    """The inverse of `geodetic` on the tangent plane: east, north in metres."""
+    lat0, lon0, _ = datum
+    phi = math.radians(lat0)
+    w = math.sqrt(1 - E2 * math.sin(phi) ** 2)
+    r_n = A / w
+    r_m = A * (1 - E2) / w ** 3
+    return (math.radians(lon - lon0) * r_n * math.cos(phi), math.radians(lat - lat0) * r_m)
 
 
 def main():
@@ -111,8 +126,9 @@ def main():
     def px4_ns():
         return time.monotonic_ns() + offset_ns
 
-    armed, offboard = False, False
+    armed, mode = False, "posctl"
     setpoints, timesyncs, commands = [], 0, []
+    mission, expecting, mission_acked = [], None, False
     next_fast, next_hb = 0.0, 0.0
     end = time.monotonic() + args.duration
     while time.monotonic() < end:
@@ -123,8 +139,11 @@ def main():
             base = mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
             if armed:
                 base |= mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+            custom = {"offboard": OFFBOARD << 16, "mission": (AUTO << 16) | (AUTO_MISSION << 24)}.get(mode, 3 << 16)
             mav.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_QUADROTOR, mavutil.mavlink.MAV_AUTOPILOT_PX4,
-                                   base, (OFFBOARD if offboard else 3) << 16, mavutil.mavlink.MAV_STATE_ACTIVE)
+                                   base, custom, mavutil.mavlink.MAV_STATE_ACTIVE)
+            if mission_acked:
+                mav.mav.mission_current_send(0, len(mission), 2, 1)
         if now >= next_fast:
             next_fast = now + 0.02
             boot_ms = px4_ns() // 1_000_000 - args.lag_ms
@@ -158,18 +177,38 @@ def main():
                               -msg.z + ORIGIN_ENU[2]])
         elif kind == "COMMAND_LONG":
             commands.append(msg.command)
-            if msg.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE and setpoints:
-                offboard = int(msg.param2) == OFFBOARD
+            if msg.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE:
+                if int(msg.param2) == OFFBOARD and setpoints:
+                    mode = "offboard"
+                elif (int(msg.param2), int(msg.param3)) == (AUTO, AUTO_MISSION) and mission_acked:
+                    mode = "mission"
+                else:
+                    mode = "posctl"
             elif msg.command == mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
                 armed = msg.param1 > 0.5
             mav.mav.command_ack_send(msg.command, mavutil.mavlink.MAV_RESULT_ACCEPTED)
+        elif kind == "MISSION_COUNT":
+            mission, expecting, mission_acked = [], msg.count, False
+            mav.mav.mission_request_int_send(msg.get_srcSystem(), msg.get_srcComponent(), 0)
+        elif kind == "MISSION_ITEM_INT" and expecting is not None:
+            if msg.seq == len(mission):
+                e, n = enu_of(datum, msg.x * 1e-7, msg.y * 1e-7)
+                mission.append({"seq": msg.seq, "command": msg.command, "frame": msg.frame, "x": msg.x,
+                                "y": msg.y, "z": msg.z, "param2": msg.param2, "enu": [e, n]})
+            if len(mission) == expecting:
+                mav.mav.mission_ack_send(msg.get_srcSystem(), msg.get_srcComponent(),
+                                         mavutil.mavlink.MAV_MISSION_ACCEPTED)
+                expecting, mission_acked = None, True
+            else:
+                mav.mav.mission_request_int_send(msg.get_srcSystem(), msg.get_srcComponent(), len(mission))
         elif kind == "PARAM_REQUEST_READ":
             name = msg.param_id
             if name == "COM_OF_LOSS_T":
                 mav.mav.param_value_send(b"COM_OF_LOSS_T", 1.0, mavutil.mavlink.MAV_PARAM_TYPE_REAL32, 2, 0)
 
     print(json.dumps({"setpoints": setpoints, "timesyncs": timesyncs, "commands": commands,
-                      "armed": armed, "offboard": offboard}), flush=True)
+                      "armed": armed, "offboard": mode == "offboard", "mode": mode, "mission": mission,
+                      "mission_acked": mission_acked}), flush=True)
 
 
 if __name__ == "__main__":

@@ -10,8 +10,13 @@ use std::time::{Duration, Instant};
 use glide_autopilot::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle, AutopilotMsg};
 use glide_autopilot::clock::monotonic_us;
 use glide_autopilot::config::{AutopilotConfig, OffboardConfig, SigningSection};
+use glide_autopilot::geodesy::FleetDatum;
+use glide_autopilot::mavlink_common::MavCmd;
+use glide_autopilot::mission::build::{footprint_m, survey};
+use glide_autopilot::mission::survey::lawnmower;
+use glide_autopilot::mission::MissionConfig;
 use glide_messages::wire::ScoutTask;
-use glide_messages::{Meta, Point2, VehicleId};
+use glide_messages::{Area, Meta, Point2, VehicleId};
 use glide_params::Datum;
 use glide_runtime::supervisor::PanelBoard;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -99,6 +104,14 @@ async fn start(cfg: AutopilotConfig) -> (ractor::ActorRef<AutopilotMsg>, Autopil
 /// [`start`], with the panel board the actor publishes the vehicle's state on.
 async fn start_with_panels(cfg: AutopilotConfig) -> (ractor::ActorRef<AutopilotMsg>, AutopilotHandle, PanelBoard) {
     let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
+    start_on(cfg, handle).await
+}
+
+/// [`start_with_panels`] on a handle made (and given a mission) beforehand.
+async fn start_on(
+    cfg: AutopilotConfig,
+    handle: AutopilotHandle,
+) -> (ractor::ActorRef<AutopilotMsg>, AutopilotHandle, PanelBoard) {
     let panels = PanelBoard::new();
     let args = AutopilotArgs {
         config: cfg,
@@ -332,4 +345,46 @@ async fn signing_required_rejects_unsigned_and_accepts_signed() {
     let link = handle.link_state();
     assert!(link.frames_dropped.bad_signature > 50 && link.frames_accepted == 0, "{link:?}");
     actor.stop(None);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_survey_reaches_the_peer_item_by_item_in_order_and_is_started() {
+    let port = free_udp_port();
+    let mission_cfg = MissionConfig { enabled: true, auto_arm: true, ..Default::default() };
+    let cfg = AutopilotConfig { mission: mission_cfg.clone(), ..config(port) };
+    // A 60 × 40 m field at 15 m: 30 m footprint (90°), 24 m spacing, 2 m inside the edge.
+    let field = Area::rectangle(Point2::new(0.0, 0.0), Point2::new(60.0, 40.0)).unwrap();
+    let hfov = 90f64.to_radians();
+    let mission = survey(&field, &mission_cfg, hfov, &FleetDatum::new(&Datum::default())).unwrap();
+    let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
+    handle.set_mission(mission.clone());
+    let (actor, _handle, panels) = start_on(cfg, handle).await;
+    let peer = spawn_peer(port, 6.0, None);
+    let panel = || panels.snapshot().get(glide_autopilot::actor::PANEL).cloned().unwrap_or_default();
+    wait_for("the peer flying the mission, its MISSION_CURRENT in the panel", || {
+        let m = &panel()["mission"];
+        m["state"] == "flying" && m["current"] == 0
+    })
+    .await;
+    let s = tokio::task::spawn_blocking(move || summary(peer)).await.unwrap();
+    actor.stop(None);
+    assert_eq!((&s["mission_acked"], &s["mode"], &s["armed"]), (&true.into(), &"mission".into(), &true.into()), "{s}");
+    // The waypoints the bridge was asked to fly: the survey's path, after a take-off at its start.
+    let path = lawnmower(&field, footprint_m(15.0, hfov) * 0.8, 2.0).unwrap().path;
+    let want: Vec<(MavCmd, Point2)> = std::iter::once((MavCmd::MAV_CMD_NAV_TAKEOFF, path[0]))
+        .chain(path.iter().map(|&p| (MavCmd::MAV_CMD_NAV_WAYPOINT, p)))
+        .collect();
+    let got = s["mission"].as_array().unwrap();
+    assert_eq!(got.len(), want.len(), "{s}");
+    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+    for (k, (item, (command, at))) in got.iter().zip(&want).enumerate() {
+        assert_eq!(item["seq"], k, "{item}");
+        assert_eq!(item["command"], *command as u32, "{item}");
+        assert_eq!(item["frame"], 3, "relative altitude: {item}");
+        assert_eq!(f(&item["z"]), 15.0, "{item}");
+        // 1e-7 degree is about 1 cm.
+        let enu = Point2::new(f(&item["enu"][0]), f(&item["enu"][1]));
+        assert!(enu.distance(*at) < 0.05, "item {k} at {enu:?}, not {at:?}");
+    }
+    assert_eq!(f(&got[1]["param2"]), mission_cfg.acceptance_radius_m, "the acceptance radius");
 }
