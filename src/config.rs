@@ -10,6 +10,7 @@ use glide_autopilot::AutopilotConfig;
 use glide_camera::CameraSourceConfig;
 use glide_detection::DetectionConfig;
 use glide_drive_by_wire::DriveByWireConfig;
+use glide_emergency_brake::EmergencyBrakeConfig;
 use glide_geolocation::calibration::CameraConfig;
 use glide_geolocation::GeolocationConfig;
 use glide_heartbeat::HeartbeatConfig;
@@ -74,6 +75,9 @@ pub(crate) struct VehicleConfig {
     /// UGV: the immobilisation watchdog and local recovery.
     #[serde(default)]
     pub(crate) recovery: RecoveryConfig,
+    /// UGV: emergency braking on the LiDAR, between arbitration and drive-by-wire.
+    #[serde(default)]
+    pub(crate) emergency_brake: EmergencyBrakeConfig,
     /// UGV: PACMOD over SocketCAN.
     #[serde(default)]
     pub(crate) drive_by_wire: DriveByWireConfig,
@@ -205,6 +209,7 @@ impl Validate for VehicleConfig {
         v.section("scout_tasking", &self.scout_tasking);
         v.section("tracking", &self.tracking);
         v.section("recovery", &self.recovery);
+        v.section("emergency_brake", &self.emergency_brake);
         v.section("drive_by_wire", &self.drive_by_wire);
         v.section("autopilot", &self.autopilot);
         v.section("detection", &self.detection);
@@ -292,6 +297,7 @@ mod tests {
         assert_eq!(cfg.scout_tasking, ScoutTaskingConfig::default());
         assert_eq!(cfg.tracking, TrackingConfig::default());
         assert_eq!(cfg.recovery, RecoveryConfig::default());
+        assert_eq!(cfg.emergency_brake, EmergencyBrakeConfig::default());
         assert_eq!(cfg.drive_by_wire, DriveByWireConfig::default());
         assert_eq!(cfg.shm, ShmConfig::default());
         assert_eq!(cfg.live, glide_sim_live::LiveConfig::default());
@@ -396,6 +402,18 @@ mod tests {
             assert_eq!((e.key_path.as_str(), e.line), ("camera_source.v4l2.width", Some(6)));
             assert!(e.to_string().contains("max_payload_bytes (6220800)"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_bad_emergency_brake_value_names_its_key_and_line() {
+        let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[emergency_brake]\ndecel_mps2 = 0.0\n").unwrap_err();
+        assert_eq!(
+            (e.kind, e.key_path.as_str(), e.line),
+            (ConfigErrorKind::OutOfRange, "emergency_brake.decel_mps2", Some(4))
+        );
+        assert!(e.to_string().contains("expected 0.1 ..= 15"), "{e}");
+        let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[emergency_brake]\nreaction = 0.3\n").unwrap_err();
+        assert_eq!(e.key_path, "emergency_brake.reaction", "unknown keys are errors: {e}");
     }
 
     #[test]

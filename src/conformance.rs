@@ -22,6 +22,7 @@ use glide_runtime::supervisor::{Hardware, SafeStateSet, Strategy, SupervisionTre
 use glide_scout_tasking::actor::ScoutTaskingMsg;
 use glide_tracking::actor::TrackingMsg;
 
+use glide_emergency_brake::{EmergencyBrakeNode, EmergencyBrakeOut};
 use glide_mapping::node::MappingNode;
 use glide_ordering::node::OrderingNode;
 use glide_planner::core::PlannerCore;
@@ -110,6 +111,18 @@ fn replay_reproduces_the_live_outputs(traffic: &Traffic, cores: &UgvConfig, t0: 
         });
     }
     same(&replayed, live_of(&|o| matches!(o, UgvOutput::Recovery { .. })), "recovery");
+
+    replayed.clear();
+    let mut brake = EmergencyBrakeNode::new(cores.emergency_brake.clone(), &cores.ugv);
+    for (t, d) in inputs(UgvNode::EmergencyBrake) {
+        let Delivery::EmergencyBrake(m) = d.clone() else { unreachable!() };
+        let _ = brake.handle(*t, m, &mut |o| {
+            if let EmergencyBrakeOut::Command(c) = o {
+                replayed.push(format!("{:?}", (t, UgvOutput::Actuator(c))));
+            }
+        });
+    }
+    same(&replayed, live_of(&|o| matches!(o, UgvOutput::Actuator(_))), "emergency brake");
 }
 
 /// One core's input: when, to which node, what.
@@ -230,6 +243,7 @@ async fn live_and_lock_step_give_every_core_the_same_inputs() {
         scout_tasking: cfg.scout_tasking.clone(),
         tracking: cfg.tracking.clone(),
         recovery: cfg.recovery.clone(),
+        emergency_brake: cfg.emergency_brake.clone(),
     };
     let flow = UgvFlow::new(&cores, VehicleId(1), 1, Some(VehicleId(3)), cfg.area());
     let (tracking_us, tasking_us) = (flow.tracking_period_us(), flow.scout_tasking_period_us().unwrap());

@@ -39,6 +39,7 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
             glide_scout_tasking::actor::CHILD_NAME,
             glide_tracking::actor::CHILD_NAME,
             glide_recovery::actor::CHILD_NAME,
+            glide_emergency_brake::actor::CHILD_NAME,
             crate::inbox::CHILD_NAME,
         ],
         // `px4-sim` runs only under --simulate (the simulated PX4 and airframe), and

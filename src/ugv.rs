@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use glide_drive_by_wire::actor::{self as dbw, DbwMsg, DbwPeerMsg, FirmwareMemory, SharedPacmod, UgvBrakeHold};
+use glide_emergency_brake::actor::{BrakeShellCounters, EmergencyBrakeMsg};
 use glide_mapping::actor::MappingMsg;
 use glide_mapping::grid_service::GridOut;
 use glide_messages::{Area, Point2, VehicleId};
@@ -41,6 +42,8 @@ pub(crate) struct UgvPeers {
     pub(crate) tracking: Peer<TrackingMsg>,
     /// Recovery.
     pub(crate) recovery: Peer<RecoveryMsg>,
+    /// The emergency brake.
+    pub(crate) emergency_brake: Peer<EmergencyBrakeMsg>,
     /// The role's wiring (its state: the latest window, the victim list).
     wiring: Arc<Mutex<UgvWiring>>,
     /// The host's grid service.
@@ -76,6 +79,7 @@ impl UgvPeers {
             scout: Peer::named(glide_scout_tasking::actor::CHILD_NAME),
             tracking: Peer::named(glide_tracking::actor::CHILD_NAME),
             recovery: Peer::named(glide_recovery::actor::CHILD_NAME),
+            emergency_brake: Peer::named(glide_emergency_brake::actor::CHILD_NAME),
             wiring: Arc::new(Mutex::new(UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area))),
             grid_out: Arc::new(GridOut::open(&cfg.vehicle.name, &cfg.shm)),
             progress,
@@ -92,7 +96,8 @@ impl UgvPeers {
         self.ordering.bind(registry)?;
         self.scout.bind(registry)?;
         self.tracking.bind(registry)?;
-        self.recovery.bind(registry)
+        self.recovery.bind(registry)?;
+        self.emergency_brake.bind(registry)
     }
 
     /// Route one output of an actor (or a source) and deliver what it feeds.
@@ -121,6 +126,7 @@ impl UgvPeers {
             Delivery::ScoutTasking(m) => self.scout.send(m),
             Delivery::Tracking(m) => self.tracking.send(m),
             Delivery::Recovery(m) => self.recovery.send(m),
+            Delivery::EmergencyBrake(m) => self.emergency_brake.send(m),
             Delivery::DriveByWire(c) => self.dbw.send(DbwPeerMsg::Input(DbwMsg::Command(c))),
             Delivery::GridService(u) => self.grid_out.publish(&u),
             Delivery::VictimReached(a) => self.progress.reached(&a),
@@ -191,7 +197,7 @@ pub(crate) struct UgvParts {
 /// The UGV's children for `cfg`, talking over `link`, in start order: the actuator first
 /// (it brakes from its first period while nothing commands it), the live world under
 /// `--simulate` (the simulated vehicle and its sensors), then the pipeline from map to
-/// command (see `tree::child_names`).
+/// command, the emergency brake last before the fleet inbox (see `tree::child_names`).
 pub(crate) fn children(
     cfg: &VehicleConfig,
     link: SharedLink,
@@ -267,6 +273,14 @@ pub(crate) fn children_with(
         link.clone(),
         boot_epoch,
         recovery,
+    ));
+    let p = peers.clone();
+    let checked = Arc::new(move |c| p.emit(UgvOutput::Actuator(c)));
+    children.push(glide_emergency_brake::actor::child(
+        cfg.emergency_brake.clone(),
+        cfg.ugv.clone(),
+        checked,
+        BrakeShellCounters::default(),
     ));
     let p = peers.clone();
     children.push(crate::inbox::child(link, Arc::new(move |msg| p.emit(UgvOutput::Fleet(msg)))));

@@ -96,6 +96,7 @@ fn ugv_and_both_uavs_run_side_by_side() {
             "scout-tasking",
             "tracking",
             "recovery",
+            "emergency-brake",
             "inbox",
         ],
         &["heartbeat", "px4-sim", "autopilot", "state"],

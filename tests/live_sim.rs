@@ -138,6 +138,7 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
         "scout-tasking",
         "tracking",
         "recovery",
+        "emergency-brake",
         "inbox",
     ] {
         let a = actors.iter().find(|a| a["path"] == format!("ugv/{name}")).unwrap_or_else(|| panic!("{name} listed"));

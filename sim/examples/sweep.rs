@@ -1,13 +1,17 @@
 //! One setting over many generated worlds (both difficulties, both λ), as a larger sample
 //! than the ablation's 40 per cell: `cargo run --release -p glide-sim --example sweep --
-//! ideal|field FROM TO [gt|local|glide]` runs world seeds FROM..=TO on two threads and prints,
-//! per cell, the success rate, mean duration and distance of the successes, failures by
-//! reason (timeout/collision/no path/immobilised/boundary) and the failing seeds.
+//! ideal|field FROM TO [gt|local|glide] [--no-emergency-brake]` runs world seeds FROM..=TO on
+//! two threads and prints, per cell, the success rate, mean duration and distance of the
+//! successes, failures by reason (timeout/collision/no path/immobilised/boundary) and the
+//! failing seeds, and how often the emergency brake engaged (`--no-emergency-brake`: the
+//! vehicle without it).
 use glide_sim::{generate, run_mission, Difficulty, Failure, RunOptions, Setting, SimConfig, TruthGrid};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 fn main() {
-    let a: Vec<String> = std::env::args().collect();
+    let mut a: Vec<String> = std::env::args().collect();
+    let brake = !a.iter().any(|s| s == "--no-emergency-brake");
+    a.retain(|s| s != "--no-emergency-brake");
     let perception = a.get(1).map_or("field", |s| s).parse().expect("ideal or field");
     let from: u64 = a.get(2).map_or(1, |s| s.parse().expect("FROM"));
     let to: u64 = a.get(3).map_or(200, |s| s.parse().expect("TO"));
@@ -24,8 +28,9 @@ fn main() {
                 let world = generate(d, seed).world;
                 let truth = TruthGrid::new(&world, 0.5);
                 for lambda in [1.0, 2.5] {
-                    let cfg =
+                    let mut cfg =
                         SimConfig { seed, lambda, setting, start_jitter_m: 0.0, perception, ..SimConfig::default() };
+                    cfg.ugv.cores.emergency_brake.enabled = brake;
                     let (r, _) = run_mission(&world, &truth, &cfg, RunOptions::default());
                     out.lock().unwrap_or_else(|p| p.into_inner()).push((d, lambda, seed, r));
                 }
@@ -77,6 +82,9 @@ fn main() {
             );
         }
     }
+    let braked = v.iter().filter(|x| x.3.emergency_brakes > 0).count();
+    let brakes: u32 = v.iter().map(|x| x.3.emergency_brakes).sum();
+    println!("emergency brake {}: engaged {brakes} times in {braked} trials", if brake { "on" } else { "off" });
     println!(
         "all cells: {} failures (timeout/collision/no path/immobilised/boundary {}/{}/{}/{}/{}) in {} trials",
         tot.iter().sum::<usize>(),

@@ -186,6 +186,11 @@ pub struct SimConfig {
     pub permute_seed: Option<u64>,
     /// The field model's numbers.
     pub field: FieldPerception,
+    /// `gt` only: the world's obstacles (indices into its list) that the given map leaves
+    /// out, as a prior map made before they were there. The LiDAR sees them (in `gt` its
+    /// points reach only the emergency brake) and the judge counts them; indices past the
+    /// list name nothing.
+    pub unmapped_obstacles: Vec<usize>,
 }
 
 impl Default for SimConfig {
@@ -211,6 +216,7 @@ impl Default for SimConfig {
             perception: PerceptionMode::Ideal,
             permute_seed: None,
             field: FieldPerception::default(),
+            unmapped_obstacles: Vec::new(),
         }
     }
 }

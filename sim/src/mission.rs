@@ -12,6 +12,7 @@
 //! arrival, no path, immobilisation, time) only observes. A seed fixes a trial to the bit:
 //! no wall clock, no unseeded randomness, no iteration over hash maps that matters.
 
+use glide_emergency_brake::ObstaclePoints;
 use glide_mapping::evidence::Source;
 use glide_mapping::{LidarWindow, Mapper};
 use glide_messages::geometry::{Point2, Pose2};
@@ -128,6 +129,9 @@ pub struct MissionResult {
     pub time_limit_s: f64,
     /// Recovery requests the ground vehicle sent.
     pub recovery_requests: u32,
+    /// Times the emergency brake started braking.
+    #[serde(default)]
+    pub emergency_brakes: u32,
     /// Drive-by-wire frames sent to PACMOD.
     pub can_frames: u64,
     /// MAVLink setpoints the scout's PX4 received.
@@ -295,8 +299,10 @@ impl<'w> Mission<'w> {
                 &Aabb { min: Point2::new(0.0, 0.0), max: Point2::new(w, h) }.corners(),
                 Source::Aerial,
             );
-            for ring in &world.obstacles {
-                let _ = map.add_obstacle_polygon(ring, Source::Aerial);
+            for (i, ring) in world.obstacles.iter().enumerate() {
+                if !cfg.unmapped_obstacles.contains(&i) {
+                    let _ = map.add_obstacle_polygon(ring, Source::Aerial);
+                }
             }
         }
         let scout = scout_id.map(|id| ScoutStack::new(cfg, id, world, start.position(), &hub, &mut rng));
@@ -341,13 +347,21 @@ impl<'w> Mission<'w> {
         }
     }
 
-    /// The vehicle's own senses at one of the vehicle model's instants: the LiDAR when due
-    /// (not needed when the whole map is known), then the pose.
+    /// The vehicle's own senses at one of the vehicle model's instants: the LiDAR when due,
+    /// then the pose. When the whole map is known the window does not feed the map: only its
+    /// occupied cells reach the emergency brake.
     fn sense(&mut self, lidar_due: bool) {
         let pose = self.drive.vehicle.centre_pose();
-        if self.cfg.setting != Setting::Gt && lidar_due {
+        if lidar_due {
             lidar_window(self.truth, pose.position(), self.cfg.lidar_window_m, &mut self.lidar);
-            self.exec.inject(source::LIDAR, UgvOutput::Lidar(self.lidar.clone()));
+            let out = if self.cfg.setting == Setting::Gt {
+                self.lidar.view().map(|view| UgvOutput::LidarPoints(ObstaclePoints::occupied_cells(&view)))
+            } else {
+                Some(UgvOutput::Lidar(self.lidar.clone()))
+            };
+            if let Some(out) = out {
+                self.exec.inject(source::LIDAR, out);
+            }
         }
         self.exec.inject(source::POSE, UgvOutput::Pose { pose, speed_mps: self.drive.vehicle.speed_mps });
     }
@@ -568,6 +582,7 @@ impl<'w> Mission<'w> {
             victims_total: self.world.victims.len(),
             time_limit_s: self.limit_s,
             recovery_requests: sinks.recovery_requests,
+            emergency_brakes: sinks.emergency_brakes.len() as u32,
             can_frames: self.drive.frames_sent,
             scout_setpoints,
             obstacle_reports,

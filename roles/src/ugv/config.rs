@@ -1,5 +1,6 @@
 //! The sections of the UGV's vehicle file its cores take.
 
+use glide_emergency_brake::EmergencyBrakeConfig;
 use glide_mapping::MappingConfig;
 use glide_ordering::OrderingConfig;
 use glide_params::{UgvParams, Validate, Validator};
@@ -28,6 +29,8 @@ pub struct UgvConfig {
     pub tracking: TrackingConfig,
     /// The immobilisation watchdog and local recovery.
     pub recovery: RecoveryConfig,
+    /// Emergency braking on the LiDAR, between arbitration and drive-by-wire.
+    pub emergency_brake: EmergencyBrakeConfig,
 }
 
 impl Validate for UgvConfig {
@@ -39,5 +42,6 @@ impl Validate for UgvConfig {
         v.section("scout_tasking", &self.scout_tasking);
         v.section("tracking", &self.tracking);
         v.section("recovery", &self.recovery);
+        v.section("emergency_brake", &self.emergency_brake);
     }
 }

@@ -2,6 +2,7 @@
 //! the sinks towards the simulated hardware (the actuator's latest command, the fleet link's
 //! outbox).
 
+use glide_emergency_brake::{BrakeReason, EmergencyBrakeNode, EmergencyBrakeOut};
 use glide_mapping::node::{GridUpdate, MappingNode};
 use glide_messages::local::{ControlCommand, Plan};
 use glide_messages::{VehicleId, WireMessage};
@@ -31,6 +32,8 @@ pub enum UgvNode {
     Tracking,
     /// The recovery watchdog.
     Recovery,
+    /// The emergency brake.
+    EmergencyBrake,
     /// The actuator's command (drive-by-wire).
     DriveByWire,
     /// The host's grid service.
@@ -43,13 +46,14 @@ pub enum UgvNode {
 
 impl UgvNode {
     /// Every node, in rank order.
-    pub const ALL: [UgvNode; 10] = [
+    pub const ALL: [UgvNode; 11] = [
         UgvNode::Mapping,
         UgvNode::Planner,
         UgvNode::Ordering,
         UgvNode::ScoutTasking,
         UgvNode::Tracking,
         UgvNode::Recovery,
+        UgvNode::EmergencyBrake,
         UgvNode::DriveByWire,
         UgvNode::GridService,
         UgvNode::Progress,
@@ -65,6 +69,7 @@ impl UgvNode {
             Delivery::ScoutTasking(_) => UgvNode::ScoutTasking,
             Delivery::Tracking(_) => UgvNode::Tracking,
             Delivery::Recovery(_) => UgvNode::Recovery,
+            Delivery::EmergencyBrake(_) => UgvNode::EmergencyBrake,
             Delivery::DriveByWire(_) => UgvNode::DriveByWire,
             Delivery::GridService(_) => UgvNode::GridService,
             Delivery::VictimReached(_) | Delivery::VictimUnreachable(_) => UgvNode::Progress,
@@ -76,7 +81,8 @@ impl UgvNode {
 /// What the flow's sinks hold for the simulated hardware and for an observer.
 #[derive(Debug, Clone, Default)]
 pub struct UgvSinks {
-    /// The actuator's latest arbitrated command (drive-by-wire takes it each period).
+    /// The actuator's latest command, as the emergency brake answered it (drive-by-wire takes it
+    /// each period).
     pub command: Option<ControlCommand>,
     /// Messages for the fleet link, oldest first (the caller sends and clears them).
     pub outbox: Vec<WireMessage>,
@@ -92,6 +98,10 @@ pub struct UgvSinks {
     pub recovery_requests: u32,
     /// Mapping inputs rejected.
     pub rejected: u64,
+    /// Each time the emergency brake started braking: when (microseconds) and why.
+    pub emergency_brakes: Vec<(u64, BrakeReason)>,
+    /// Emergency-brake inputs rejected.
+    pub brake_rejected: u64,
 }
 
 /// The UGV's flow: wiring, nodes and sinks.
@@ -108,6 +118,8 @@ pub struct UgvFlow {
     tracking: TrackingNode,
     /// The recovery node.
     pub recovery: RecoveryNode,
+    /// The emergency-brake node.
+    pub emergency_brake: EmergencyBrakeNode,
     /// What the sinks hold.
     pub sinks: UgvSinks,
 }
@@ -131,6 +143,7 @@ impl UgvFlow {
             scout_tasking: scout.map(|s| ScoutTaskingNode::new(cfg.scout_tasking.clone(), me, boot_epoch, s)),
             tracking: TrackingNode::new(cfg.tracking.clone(), &cfg.ugv),
             recovery: RecoveryNode::new(cfg.recovery.clone(), &cfg.ugv, me, boot_epoch),
+            emergency_brake: EmergencyBrakeNode::new(cfg.emergency_brake.clone(), &cfg.ugv),
             sinks: UgvSinks::default(),
         }
     }
@@ -207,6 +220,17 @@ impl Flow for UgvFlow {
                     }
                     RecoveryOut::Step { answered, step } => emit(UgvOutput::Recovery { answered, step }),
                 });
+            }
+            Delivery::EmergencyBrake(m) => {
+                let brakes = &mut self.sinks.emergency_brakes;
+                let handled = self.emergency_brake.handle(now_us, m, &mut |o| match o {
+                    EmergencyBrakeOut::Command(c) => emit(UgvOutput::Actuator(c)),
+                    EmergencyBrakeOut::Engaged(reason) => brakes.push((now_us, reason)),
+                    EmergencyBrakeOut::Released(_) => {}
+                });
+                if handled.is_err() {
+                    self.sinks.brake_rejected += 1;
+                }
             }
             Delivery::DriveByWire(c) => self.sinks.command = Some(c),
             Delivery::GridService(_) => {}

@@ -1,15 +1,16 @@
 //! The ground vehicle's data flow.
 //!
 //! ```text
-//! pose source ──pose──▶ mapping, planner, ordering, scout tasking (body centre);
+//! pose source ──pose──▶ mapping, planner, ordering, scout tasking, emergency brake (body centre);
 //!                       tracking, recovery (rear axle); clearance on the window ──▶ recovery
-//! LiDAR ──window──▶ mapping
+//! LiDAR ──window──▶ mapping; its occupied cells as points ──▶ emergency brake
+//!       ──point cloud──▶ emergency brake
 //! fleet link ──obstacle reports, observed areas──▶ mapping; victim detections ──▶ victim list ──▶ ordering
 //! mapping ──grid──▶ planner, ordering, the host's grid service
 //! ordering ──order──▶ planner (first victim), scout tasking (first and second)
 //! planner ──plan──▶ tracking (rear-axle poses), scout tasking; its status ──▶ recovery;
 //!                   an unreachable target ──▶ ordering (given up), the mission's progress
-//! tracking ──command──▶ recovery ──arbitrated command──▶ area guard ──▶ drive-by-wire
+//! tracking ──command──▶ recovery ──arbitrated command──▶ area guard ──▶ emergency brake ──▶ drive-by-wire
 //!                                 ──blocking area──▶ mapping (held as the vehicle's own evidence)
 //!                                 ──replan──▶ planner
 //! tracking ──arrival──▶ ordering (the victim is done), the mission's progress
@@ -17,9 +18,11 @@
 //!
 //! Arbitration is explicit: recovery answers every tracking command, and the actuator gets
 //! recovery's override while it has one, tracking's command otherwise; either brakes
-//! instead when it would carry the footprint out of the fleet's operating area. No command reaches
-//! drive-by-wire without passing recovery, so a recovery that is restarting leaves the
-//! actuator without commands and its deadman brakes.
+//! instead when it would carry the footprint out of the fleet's operating area. Last, the
+//! emergency brake answers every command with itself or a full brake when the freshest
+//! LiDAR points lie inside the stopping envelope (or the LiDAR or the pose has gone
+//! silent). No command reaches drive-by-wire without passing recovery and the emergency
+//! brake, so either restarting leaves the actuator without commands and its deadman brakes.
 
 mod area_guard;
 mod clearance;

@@ -1,5 +1,6 @@
 //! The UGV's wiring: every core output, and where it goes.
 
+use glide_emergency_brake::{EmergencyBrakeMsg, ObstaclePoints};
 use glide_mapping::node::{GridUpdate, MappingMsg};
 use glide_mapping::LidarWindow;
 use glide_messages::grid::GridView;
@@ -30,8 +31,12 @@ pub enum UgvOutput {
         /// Measured speed, m/s.
         speed_mps: f64,
     },
-    /// The LiDAR: a local occupancy window around the vehicle.
+    /// The LiDAR: a local occupancy window around the vehicle (for mapping, and its
+    /// occupied cells as points for the emergency brake).
     Lidar(LidarWindow),
+    /// The LiDAR: obstacle points, for the emergency brake only (a point cloud that does
+    /// not feed the map).
+    LidarPoints(ObstaclePoints),
     /// A message from another vehicle over the fleet link.
     Fleet(WireMessage),
     /// Victims known from the mission's start (a mission file, the simulated world).
@@ -55,6 +60,9 @@ pub enum UgvOutput {
         /// The step.
         step: RecoveryStep,
     },
+    /// The emergency brake: the command drive-by-wire gets (the arbitrated one, or a full
+    /// brake).
+    Actuator(ControlCommand),
 }
 
 /// An input to one of the UGV's cores or sinks.
@@ -72,7 +80,9 @@ pub enum Delivery {
     Tracking(TrackingMsg),
     /// To recovery.
     Recovery(RecoveryMsg),
-    /// The arbitrated command, to drive-by-wire.
+    /// To the emergency brake (the arbitrated command among them).
+    EmergencyBrake(EmergencyBrakeMsg),
+    /// The emergency brake's command, to drive-by-wire.
     DriveByWire(ControlCommand),
     /// The planning window, to the host's grid service (and any viewer).
     GridService(GridUpdate),
@@ -92,7 +102,8 @@ pub fn arbitrate(tracking: ControlCommand, step: &RecoveryStep) -> ControlComman
 
 /// The UGV's wiring: routes every [`UgvOutput`] to the inputs it feeds. It keeps the state
 /// the transformations need (the latest window for the clearance, the latest pose for the
-/// area guard, the victim list), nothing else.
+/// area guard, the victim list), nothing else. The arbitrated, area-guarded command goes to
+/// the emergency brake, and only the emergency brake's command to drive-by-wire.
 #[derive(Debug, Clone)]
 pub struct UgvWiring {
     ugv: UgvParams,
@@ -162,13 +173,23 @@ impl UgvWiring {
                 // Pure pursuit steers the rear axle; the blocking area is measured from it.
                 deliver(Latest, D::Tracking(TrackingMsg::Pose(rear, speed_mps)));
                 deliver(Latest, D::Recovery(RecoveryMsg::Pose(rear)));
+                deliver(Latest, D::EmergencyBrake(EmergencyBrakeMsg::Pose { pose, speed_mps }));
                 if let Some(g) = &self.grid {
                     let view = GridView { geometry: g.geometry, cells: &g.cells };
                     let (ahead_m, behind_m) = clearance(&view, pose, self.ugv.length_m / 2.0);
                     deliver(Latest, D::Recovery(RecoveryMsg::Clearance { ahead_m, behind_m }));
                 }
             }
-            UgvOutput::Lidar(w) => deliver(Latest, D::Mapping(MappingMsg::Lidar(w))),
+            UgvOutput::Lidar(w) => {
+                // A window whose cells do not match its geometry is no evidence: the brake's
+                // latest ages instead (mapping refuses the window itself).
+                if let Some(view) = w.view() {
+                    let points = ObstaclePoints::occupied_cells(&view);
+                    deliver(Latest, D::EmergencyBrake(EmergencyBrakeMsg::Obstacles(points)));
+                }
+                deliver(Latest, D::Mapping(MappingMsg::Lidar(w)));
+            }
+            UgvOutput::LidarPoints(points) => deliver(Latest, D::EmergencyBrake(EmergencyBrakeMsg::Obstacles(points))),
             UgvOutput::Fleet(msg) => match msg {
                 WireMessage::ObstacleReport(r) => deliver(Event, D::Mapping(MappingMsg::Obstacle(r))),
                 WireMessage::ObservedArea(a) => deliver(Event, D::Mapping(MappingMsg::Observed(a))),
@@ -222,6 +243,7 @@ impl UgvWiring {
                 deliver(Event, D::Tracking(TrackingMsg::Plan(rear)));
             }
             UgvOutput::Command(c) => deliver(Event, D::Recovery(RecoveryMsg::Command(c))),
+            UgvOutput::Actuator(c) => deliver(Latest, D::DriveByWire(c)),
             UgvOutput::Outbound(msg) => deliver(Event, D::Link(msg)),
             UgvOutput::Arrival(a) => {
                 deliver(Event, D::Ordering(OrderingMsg::Arrived { goal: a.victim, max_m: self.arrival_radius_m }));
@@ -229,7 +251,7 @@ impl UgvWiring {
             }
             UgvOutput::Recovery { answered, step } => {
                 let command = self.guard(arbitrate(answered, &step));
-                deliver(Latest, D::DriveByWire(command));
+                deliver(Latest, D::EmergencyBrake(EmergencyBrakeMsg::Command(command)));
                 if let Some(area) = step.blocked {
                     let footprint = area.corners.to_vec();
                     deliver(Event, D::Mapping(MappingMsg::Blocked { footprint, hold_us: self.blocked_hold_us }));
@@ -244,6 +266,7 @@ impl UgvWiring {
 
 #[cfg(test)]
 mod tests {
+    use glide_messages::grid::{CellState, GridGeometry};
     use glide_recovery::BlockingArea;
 
     use super::*;
@@ -263,14 +286,18 @@ mod tests {
     }
 
     #[test]
-    fn the_actuator_gets_recoverys_override_and_tracking_otherwise() {
+    fn the_emergency_brake_gets_recoverys_override_and_tracking_otherwise() {
         let mut w = wiring();
         let pass = route(&mut w, UgvOutput::Recovery { answered: drive(1.5), step: RecoveryStep::default() });
-        assert!(matches!(pass[..], [(Edge::Latest, Delivery::DriveByWire(c))] if c == drive(1.5)));
+        assert!(
+            matches!(pass[..], [(Edge::Latest, Delivery::EmergencyBrake(EmergencyBrakeMsg::Command(c)))] if c == drive(1.5))
+        );
         let area = BlockingArea::ahead_of(Pose2::new(0.0, 0.0, 0.0), 3.0, 4.5, 1.0);
         let step = RecoveryStep { command: Some(drive(-0.5)), blocked: Some(area), replan: true, request: None };
         let over = route(&mut w, UgvOutput::Recovery { answered: drive(1.5), step });
-        assert!(matches!(over[0], (Edge::Latest, Delivery::DriveByWire(c)) if c == drive(-0.5)));
+        assert!(
+            matches!(over[0], (Edge::Latest, Delivery::EmergencyBrake(EmergencyBrakeMsg::Command(c))) if c == drive(-0.5))
+        );
         let hold = (RecoveryConfig::default().blocked_hold_s * 1e6) as u64;
         assert!(matches!(&over[1], (Edge::Event, Delivery::Mapping(MappingMsg::Blocked { footprint, hold_us }))
             if footprint[..] == area.corners[..] && *hold_us == hold));
@@ -278,7 +305,7 @@ mod tests {
     }
 
     #[test]
-    fn only_recovery_commands_the_actuator() {
+    fn only_the_emergency_brake_commands_the_actuator_and_only_recovery_commands_it() {
         let mut w = wiring();
         let plan = Plan {
             seq: 1,
@@ -294,11 +321,42 @@ mod tests {
             UgvOutput::Command(drive(2.0)),
             UgvOutput::KnownVictims(vec![Point2::new(5.0, 5.0)]),
             UgvOutput::Arrival(Arrival { plan_seq: 1, victim: Point2::new(5.0, 5.0), standoff_m: 1.0, at_s: 3.0 }),
+            UgvOutput::LidarPoints(ObstaclePoints::default()),
         ];
         for out in outputs {
             let got = route(&mut w, out);
-            assert!(!got.iter().any(|(_, d)| matches!(d, Delivery::DriveByWire(_))), "{got:?}");
+            assert!(
+                !got.iter().any(|(_, d)| matches!(
+                    d,
+                    Delivery::DriveByWire(_) | Delivery::EmergencyBrake(EmergencyBrakeMsg::Command(_))
+                )),
+                "{got:?}"
+            );
         }
+        let got = route(&mut w, UgvOutput::Actuator(drive(1.0)));
+        assert!(matches!(got[..], [(Edge::Latest, Delivery::DriveByWire(c))] if c == drive(1.0)));
+    }
+
+    #[test]
+    fn the_emergency_brake_sees_the_lidars_occupied_cells_and_the_body_centre() {
+        let mut w = wiring();
+        let g = GridGeometry { origin: Point2::new(0.0, 0.0), resolution_m: 0.5, width: 4, height: 4 };
+        let mut window = LidarWindow::new(g);
+        window.set(2, 1, CellState::Occupied);
+        window.set(0, 0, CellState::Free);
+        let got = route(&mut w, UgvOutput::Lidar(window.clone()));
+        assert!(matches!(&got[0], (Edge::Latest, Delivery::EmergencyBrake(EmergencyBrakeMsg::Obstacles(p)))
+            if p.points == [Point2::new(1.25, 0.75)] && p.extent_m == 0.25));
+        assert!(matches!(&got[1], (Edge::Latest, Delivery::Mapping(MappingMsg::Lidar(l))) if *l == window));
+        // A window whose cells do not match its geometry reaches mapping (which refuses it)
+        // and not the brake.
+        let broken = LidarWindow { geometry: g, cells: vec![0; 3] };
+        let got = route(&mut w, UgvOutput::Lidar(broken));
+        assert!(matches!(got[..], [(_, Delivery::Mapping(_))]), "{got:?}");
+        let pose = Pose2::new(3.0, 4.0, 1.0);
+        let got = route(&mut w, UgvOutput::Pose { pose, speed_mps: -0.4 });
+        assert!(got.iter().any(|(e, d)| *e == Edge::Latest
+            && matches!(d, Delivery::EmergencyBrake(EmergencyBrakeMsg::Pose { pose: p, speed_mps }) if *p == pose && *speed_mps == -0.4)));
     }
 
     #[test]
@@ -333,13 +391,18 @@ mod tests {
     }
 
     #[test]
-    fn a_command_that_would_leave_the_area_brakes_at_the_actuator() {
+    fn a_command_that_would_leave_the_area_brakes_before_the_emergency_brake() {
         let area = Area::rectangle(Point2::new(0.0, 0.0), Point2::new(60.0, 60.0)).unwrap();
         let ugv = UgvParams::default();
         let tracking = TrackingConfig::default();
         let mut w = UgvWiring::new(&ugv, &tracking, &RecoveryConfig::default(), Some(area));
         let actuator = |got: Vec<(Edge, Delivery)>| {
-            got.into_iter().find_map(|(_, d)| if let Delivery::DriveByWire(c) = d { Some(c) } else { None }).unwrap()
+            got.into_iter()
+                .find_map(|(_, d)| match d {
+                    Delivery::EmergencyBrake(EmergencyBrakeMsg::Command(c)) => Some(c),
+                    _ => None,
+                })
+                .unwrap()
         };
         // The front bumper a metre from the east edge, heading east at 2 m/s (it needs 0.67 m
         // to stop, plus the guard's margin).
