@@ -14,6 +14,7 @@ use glide_emergency_brake::EmergencyBrakeConfig;
 use glide_geolocation::calibration::CameraConfig;
 use glide_geolocation::GeolocationConfig;
 use glide_heartbeat::HeartbeatConfig;
+use glide_link::shell::LinkConfig;
 use glide_mapping::MappingConfig;
 use glide_ordering::OrderingConfig;
 use glide_planner::PlannerConfig;
@@ -106,6 +107,9 @@ pub(crate) struct VehicleConfig {
     /// The channel to process-isolated actors (`isolation = "process"`).
     #[serde(default)]
     pub(crate) isolation: IsolationConfig,
+    /// The inter-vehicle link: the in-process hub, or Zenoh through the durable outbox.
+    #[serde(default)]
+    pub(crate) link: LinkConfig,
     /// The file this config was loaded from (absolute), for isolated children to load.
     #[serde(skip)]
     pub(crate) source: Option<PathBuf>,
@@ -161,6 +165,7 @@ impl VehicleConfig {
             cfg.camera = cfg.camera.clone().resolved(dir);
             cfg.camera_source = cfg.camera_source.clone().resolved(dir);
             cfg.autopilot = cfg.autopilot.clone().resolved(dir);
+            cfg.link = cfg.link.clone().resolved(dir);
             if cfg.detection.classes.is_empty() {
                 cfg.detection.classes = match cfg.role() {
                     Role::UavScout => glide_detection::obstacle_classes(),
@@ -244,6 +249,7 @@ impl Validate for VehicleConfig {
             "the rendered camera is a UAV's only camera: it and `[camera_source]` would both publish the camera service",
         );
         v.section("isolation", &self.isolation);
+        v.section("link", &self.link);
     }
 }
 
@@ -337,6 +343,31 @@ mod tests {
             assert_eq!(cfg.camera_source, CameraSourceConfig::default(), "{file}: an external publisher");
             assert_eq!(cfg.geolocation, GeolocationConfig::default(), "{file}");
         }
+    }
+
+    #[test]
+    fn shipped_files_link_the_three_vehicles_over_zenoh_on_distinct_loopback_ports() {
+        use glide_link::shell::LinkKind;
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("config");
+        let cfgs: Vec<VehicleConfig> = ["ugv.toml", "uav-search.toml", "uav-scout.toml"].map(shipped).into();
+        let listens: Vec<&str> = cfgs.iter().map(|c| c.link.listen[0].as_str()).collect();
+        for (i, cfg) in cfgs.iter().enumerate() {
+            assert_eq!(cfg.link.kind, LinkKind::Zenoh);
+            assert_eq!(cfg.link.key_file, Some(dir.join("fleet.key")), "beside the fleet file");
+            assert!(listens[i].starts_with("tcp/127.0.0.1:"));
+            let mut others: Vec<&str> = listens.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, l)| *l).collect();
+            let mut connect: Vec<&str> = cfg.link.connect.iter().map(String::as_str).collect();
+            others.sort_unstable();
+            connect.sort_unstable();
+            assert_eq!(connect, others, "{} connects to the other two", cfg.vehicle.name);
+        }
+        let mut distinct = listens.clone();
+        distinct.dedup();
+        assert_eq!(distinct.len(), 3);
+        // A file without `[link]` runs the vehicle alone on the in-process hub.
+        assert_eq!(VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n").unwrap().link.kind, LinkKind::InProcess);
+        let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[link]\nkind = \"zenoh\"\n").unwrap_err();
+        assert_eq!(e.key_path, "link.key_file");
     }
 
     #[test]

@@ -12,6 +12,7 @@ mod config;
 mod conformance;
 mod inbox;
 mod isolation;
+mod link;
 mod png;
 mod tree;
 mod uav;
@@ -47,6 +48,8 @@ enum LogFormatArg {
 enum Command {
     /// Validate a vehicle config file and exit (0 valid, 2 invalid).
     CheckConfig(cli::check_config::Args),
+    /// Write a new fleet key file (mode 600) for the inter-vehicle link.
+    Keygen(cli::keygen::Args),
     /// Run this vehicle's supervised actor tree until SIGINT/SIGTERM.
     Run(cli::run::Args),
     /// Show every actor of a running vehicle: state, incarnation, restarts, lost messages.
@@ -94,6 +97,7 @@ fn main() -> ExitCode {
     let _ = LOG_ARGS.set(["--log-level".into(), cli.log_level.clone(), "--log-format".into(), format_arg.into()]);
     match cli.command {
         Command::CheckConfig(args) => cli::check_config::main(args),
+        Command::Keygen(args) => cli::keygen::main(args),
         Command::Run(args) => cli::run::main(args),
         Command::Status(args) => cli::status::main(args),
         Command::Kill(args) => cli::kill::main(args),

@@ -8,6 +8,11 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// A fleet key where the shipped vehicle files look for it (`fleet.key` beside them).
+fn fleet_key(dir: &Path) {
+    glide_link::keygen(&dir.join("fleet.key")).unwrap();
+}
+
 fn check(path: &Path) -> (i32, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("check-config").arg(path).output().unwrap();
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
@@ -29,6 +34,7 @@ fn variant_in(file: &str, from: &str, to: &str) -> (tempfile::TempDir, PathBuf, 
         };
         std::fs::write(dir.path().join(target), out).unwrap();
     }
+    fleet_key(dir.path());
     let path = dir.path().join("bad.toml");
     (dir, path, line)
 }
@@ -59,7 +65,12 @@ fn shipped_configs_are_valid() {
         // sim.toml is the simulator's own file, checked by its tests; fleet.toml is checked
         // with every vehicle file that names it.
         if path.extension().is_some_and(|e| e == "toml") && name != "sim.toml" && name != "fleet.toml" {
-            let (code, err) = check(&path);
+            // Beside the fleet file and a fleet key of their own, as on a provisioned vehicle.
+            let dir = tempfile::tempdir().unwrap();
+            std::fs::copy(root().join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
+            std::fs::copy(&path, dir.path().join(&name)).unwrap();
+            fleet_key(dir.path());
+            let (code, err) = check(&dir.path().join(&name));
             assert_eq!(code, 0, "{name}: {err}");
         }
     }
@@ -132,6 +143,7 @@ fn a_uavs_signing_key_is_checked_as_run_checks_it() {
     use std::os::unix::fs::PermissionsExt;
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(root().join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
+    fleet_key(dir.path());
     let key = dir.path().join("mavlink.key");
     let src = std::fs::read_to_string(root().join("config/uav-scout.toml")).unwrap();
     let commented = "# key_path = \"/etc/glide/mavlink.key\"";
@@ -170,6 +182,7 @@ fn a_uavs_signing_key_file_is_checked_as_run_would() {
     let with_key = scout.replace(line, &format!("key_path = \"{}\"", key.display()));
     std::fs::write(dir.path().join("scout.toml"), with_key).unwrap();
     std::fs::copy(root().join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
+    fleet_key(dir.path());
     let path = dir.path().join("scout.toml");
     let (code, err) = check(&path);
     assert!(code == 2 && err.contains("autopilot.signing.key_path"), "missing key: {code} {err}");
@@ -180,4 +193,43 @@ fn a_uavs_signing_key_file_is_checked_as_run_would() {
     std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o600)).unwrap();
     let (code, err) = check(&path);
     assert_eq!(code, 0, "a good key: {err}");
+}
+
+#[test]
+fn the_links_fleet_key_is_checked_as_run_loads_it() {
+    use std::os::unix::fs::PermissionsExt;
+    let (dir, path, _) = variant("max_speed_mps = 2.0", "max_speed_mps = 2.0");
+    let key = dir.path().join("fleet.key");
+    assert_eq!(check(&path).0, 0, "a key of mode 600 beside the file");
+    std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o640)).unwrap();
+    let (code, err) = check(&path);
+    assert_eq!(code, 2, "a key its group can read: {err}");
+    assert!(err.contains("`link.key_file`") && err.contains("640") && err.contains("chmod 600"), "{err}");
+    std::fs::write(&key, "not a key\n").unwrap();
+    std::fs::set_permissions(&key, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let (code, err) = check(&path);
+    assert!(code == 2 && err.contains("64 hexadecimal digits") && !err.contains("not a key"), "{err}");
+    std::fs::remove_file(&key).unwrap();
+    let (code, err) = check(&path);
+    assert!(code == 2 && err.contains("`link.key_file`"), "a missing key: {err}");
+    // A bad endpoint is a config error at its line.
+    assert_rejected("listen = [\"tcp/127.0.0.1:7447\"]", "listen = [\"udp/127.0.0.1:7447\"]", "link.listen[0]");
+}
+
+#[test]
+fn keygen_writes_a_key_of_mode_600_and_never_overwrites_one() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let key = dir.path().join("fleet.key");
+    let keygen = || Command::new(env!("CARGO_BIN_EXE_glide")).args(["keygen", "--out"]).arg(&key).output().unwrap();
+    let out = keygen();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::metadata(&key).unwrap().permissions().mode() & 0o777, 0o600);
+    let text = std::fs::read_to_string(&key).unwrap();
+    assert_eq!(text.trim_end().len(), 64);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains(text.trim_end()), "the key is never printed");
+    let again = keygen();
+    assert_eq!(again.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("already exists"));
+    assert_eq!(std::fs::read_to_string(&key).unwrap(), text, "the first key stays");
 }

@@ -1,10 +1,8 @@
 //! The three-process fleet on one machine under `--simulate`: the shipped ugv, uav-search
 //! and uav-scout configs run side by side (one control socket each, one MAVLink port per
-//! UAV), every tree comes up, each UAV's bridge finds its simulated PX4, and all three stop
-//! cleanly on SIGTERM.
-//!
-//! The vehicles do not talk to each other: the inter-vehicle link is the in-process hub,
-//! which only reaches actors of the same process.
+//! UAV), every tree comes up, each UAV's bridge finds its simulated PX4, the three connect
+//! over the Zenoh link on loopback (each sees the other two and is told their heartbeats),
+//! and all three stop cleanly on SIGTERM.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -38,6 +36,10 @@ fn free_udp_port() -> u16 {
     std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
+fn free_tcp_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
 #[test]
 fn ugv_and_both_uavs_run_side_by_side() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -45,6 +47,14 @@ fn ugv_and_both_uavs_run_side_by_side() {
     let run = dir.path().join("run");
     // Every vehicle file names the fleet file beside it.
     std::fs::copy(root.join("config/fleet.toml"), dir.path().join("fleet.toml")).unwrap();
+    // The fleet key beside the files, where they name it.
+    glide_link::keygen(&dir.path().join("fleet.key")).unwrap();
+    // Free ports instead of the shipped link ports, and the outboxes in the temp folder.
+    let link_ports: Vec<(String, String)> = ["7447", "7448", "7449"]
+        .iter()
+        .map(|p| (format!("tcp/127.0.0.1:{p}\""), format!("tcp/127.0.0.1:{}\"", free_tcp_port())))
+        .collect();
+    let state = dir.path().join("state");
     let mut configs = Vec::new();
     for (name, port) in [("ugv", None), ("uav-search", Some("14540")), ("uav-scout", Some("14541"))] {
         let mut text = std::fs::read_to_string(root.join("config").join(format!("{name}.toml"))).unwrap();
@@ -54,6 +64,10 @@ fn ugv_and_both_uavs_run_side_by_side() {
             assert!(text.contains(&shipped), "{name}.toml listens on {shipped}");
             text = text.replace(&shipped, &format!("udpin:127.0.0.1:{}", free_udp_port()));
         }
+        for (shipped, free) in &link_ports {
+            assert!(text.contains(shipped.as_str()), "{name}.toml names the link port {shipped}");
+            text = text.replace(shipped.as_str(), free);
+        }
         let path = dir.path().join(format!("{name}.toml"));
         std::fs::write(&path, text).unwrap();
         configs.push((name, path, dir.path().join(format!("{name}.log"))));
@@ -62,6 +76,8 @@ fn ugv_and_both_uavs_run_side_by_side() {
     for (_, config, log) in &configs {
         let child = Command::new(GLIDE)
             .args(["run", "--simulate", "--config", config.to_str().unwrap(), "--runtime-dir", run.to_str().unwrap()])
+            .env("XDG_STATE_HOME", &state)
+            .env_remove("STATE_DIRECTORY")
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(log).unwrap())
             .spawn()
@@ -116,6 +132,23 @@ fn ugv_and_both_uavs_run_side_by_side() {
             assert!(panel["system_id"] == id && panel["lock"] == "configured", "{name}: {panel}");
         }
     }
+
+    // The link: every vehicle sees the other two and is told their heartbeats.
+    let end = Instant::now() + DEADLINE;
+    for (name, config, _) in &configs {
+        loop {
+            let s = status(config, &run).expect("still answering");
+            let link = &s["panels"]["link"];
+            let peers = link["peers"].as_object().map(|p| p.values().filter(|p| p["connected"] == true).count());
+            if peers == Some(2) && link["delivered"].as_u64().unwrap_or(0) >= 2 {
+                assert_eq!(link["transport"], "zenoh");
+                break;
+            }
+            assert!(Instant::now() < end, "{name}'s link does not see both peers within {DEADLINE:?}: {link}");
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+    assert!(state.join("glide/glide-ugv.redb").exists(), "the outbox is in the state directory");
 
     for c in &guard.0 {
         assert!(Command::new("kill").args(["-TERM", &c.id().to_string()]).status().unwrap().success());

@@ -7,8 +7,10 @@
 //!   key and its file.
 //! * [`delivery`]: the delivery protocol as a sans-IO step function ([`Endpoint`]).
 //! * [`store`]: the durable outbox and the receiver's marks in redb ([`LinkStore`]).
+//! * `shell` (feature `shell`, on by default): the Zenoh peer session that drives an
+//!   endpoint, as the runtime's `Link` (`ZenohLink`).
 //!
-//! The crate holds no transport: a shell feeds an [`Endpoint`] the bytes that arrive, the
+//! The core holds no transport: a shell feeds an [`Endpoint`] the bytes that arrive, the
 //! time and the messages the [`LinkStore`] made durable, and puts the frames it emits on
 //! the wire to each peer. `README.md` beside this crate describes the frame layout, the
 //! streams' invariants and the durability guarantee.
@@ -22,6 +24,8 @@ pub mod key;
 pub mod keyfile;
 pub mod reject;
 pub mod seal;
+#[cfg(feature = "shell")]
+pub mod shell;
 pub mod store;
 pub mod stream;
 

@@ -24,7 +24,7 @@ struct Vehicle {
 }
 
 fn boot(id: VehicleId, path: &Path, now: u64) -> Vehicle {
-    let config = StoreConfig { vehicle: id, quota_bytes: 1 << 22, min_epoch: 0, scout_task_lifetime_us: 1_000_000 };
+    let config = StoreConfig { scout_task_lifetime_us: 1_000_000, ..StoreConfig::new(id, 1 << 22) };
     let (store, restored): (LinkStore, Restored) = LinkStore::open(path, config, fleet_keyring()).unwrap();
     let setup = EndpointSetup {
         vehicle: id,
@@ -43,12 +43,16 @@ fn step(v: &mut Vehicle, now: u64, input: Input<'_>) -> Vec<Vec<u8>> {
     let mut wire = Vec::new();
     let mut pending = vec![v.endpoint.handle(now, input)];
     while let Some(outputs) = pending.pop() {
+        let mut delivered = Vec::new();
         for output in outputs {
             match output {
                 Output::Transmit { frame, .. } => wire.push(frame.to_vec()),
-                Output::Deliver(d) => v.delivered.push(d),
+                Output::Deliver(d) => {
+                    delivered.push(d.clone());
+                    v.delivered.push(d);
+                }
                 Output::Persist(p) => {
-                    v.store.record(&p).unwrap().wait().unwrap();
+                    v.store.record_delivered(&p, &delivered).unwrap().wait().unwrap();
                     pending.push(v.endpoint.handle(now, Input::Durable(p.token)));
                 }
                 Output::Acknowledged { dest, stream, epoch, cumulative } => {
@@ -123,6 +127,9 @@ fn restarts_from_the_real_store_lose_nothing_and_deliver_nothing_twice() {
     let before = ugv.delivered.len();
     drop(ugv);
     let mut ugv = boot(UGV, &ugv_db, now);
+    // What it had acknowledged is in its journal, in order, to replay to its cores.
+    let journaled: Vec<_> = ugv.store.journal().iter().map(|d| d.message.clone()).collect();
+    assert_eq!(journaled, (0..25).map(|n| messages::victim(UAV, n)).collect::<Vec<_>>());
     let wire = send_victims(&mut uav, now, 25..27);
     exchange(&mut uav, &mut ugv, wire, &mut now, 6_000_000);
     assert_eq!(before, 25);

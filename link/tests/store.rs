@@ -21,7 +21,7 @@ const UGV: VehicleId = VehicleId(3);
 const LIFETIME_US: u64 = 2_000_000;
 
 fn config(quota_bytes: u64) -> StoreConfig {
-    StoreConfig { vehicle: UAV, quota_bytes, min_epoch: 0, scout_task_lifetime_us: LIFETIME_US }
+    StoreConfig { scout_task_lifetime_us: LIFETIME_US, ..StoreConfig::new(UAV, quota_bytes) }
 }
 
 fn open(path: &Path, quota_bytes: u64) -> (LinkStore, glide_link::Restored) {

@@ -1,6 +1,8 @@
 //! `glide check-config FILE`: load and validate, print the verdict, start nothing. The files
 //! the config names are checked as `glide run` would use them: the fleet file, and a UAV's
-//! MAVLink signing key (readable, not open to group or others, 32 bytes).
+//! MAVLink signing key (readable, not open to group or others, 32 bytes), and the link's
+//! fleet keys (`link.key_file`, `link.previous_key_file`: 64 hex digits, mode 600 or
+//! stricter). The fleet file's validation refuses duplicate vehicle names and ids.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,6 +27,15 @@ pub(crate) fn main(args: Args) -> ExitCode {
                 .map_err(|e| format!("{}: `autopilot.signing.key_path`: {e}", args.file.display())),
             _ => Ok(cfg),
         }
+    });
+    let checked = checked.and_then(|cfg| {
+        let keys = [("link.key_file", &cfg.link.key_file), ("link.previous_key_file", &cfg.link.previous_key_file)];
+        for (key, path) in keys {
+            if let Some(path) = path {
+                glide_link::load_key_file(path).map_err(|e| format!("{}: `{key}`: {e}", args.file.display()))?;
+            }
+        }
+        Ok(cfg)
     });
     match checked {
         Ok(cfg) => {

@@ -5,6 +5,7 @@ pub(crate) mod check_config;
 pub(crate) mod detect;
 pub(crate) mod figures;
 pub(crate) mod isolated_child;
+pub(crate) mod keygen;
 pub(crate) mod kill;
 pub(crate) mod reset;
 pub(crate) mod run;

@@ -4,17 +4,17 @@
 //! SIGINT or SIGTERM; then stops every actor in reverse start order and exits 0. While the
 //! safe state is held it refuses to exit (the vehicle may be moving): `glide reset` first.
 //!
-//! The inter-vehicle link is the in-process hub: this vehicle alone on it.
+//! The inter-vehicle link is the one `[link]` names: the Zenoh link through the durable
+//! outbox (its operator view is the panel `link`, its alarms `link/…`), or the in-process
+//! hub with this vehicle alone on it.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::SystemTime;
 
-use glide_messages::VehicleId;
 use glide_runtime::config::ConfigError;
 use glide_runtime::control::ControlServer;
-use glide_runtime::link::{InProcessHub, SharedLink};
 use glide_runtime::sd_notify::SystemdNotifier;
 use glide_runtime::supervisor::SupervisionTree;
 use glide_runtime::supervisor::{Hardware, Readiness, ShutdownError, TreeMode};
@@ -54,10 +54,15 @@ pub(crate) fn main(args: Args) -> ExitCode {
 
 async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
     let hardware = if args.simulate { Hardware::Simulated } else { Hardware::Real };
-    let id = cfg.fleet.vehicle(&cfg.vehicle.name).map(|v| v.id).unwrap_or(0);
-    let link: SharedLink = Arc::new(InProcessHub::new().endpoint(VehicleId(id)));
+    let link = match crate::link::build(&cfg).await {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: link: {e}");
+            return ExitCode::from(ConfigError::EXIT_CODE);
+        }
+    };
     let boot_epoch = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
-    let vehicle = match tree::build(&cfg, link, hardware, boot_epoch) {
+    let vehicle = match tree::build(&cfg, link.link.clone(), hardware, boot_epoch) {
         Ok(v) => v,
         Err(e) => {
             eprintln!("error: {e}");
@@ -81,6 +86,9 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    if let Some(zenoh) = &link.zenoh {
+        zenoh.attach(vehicle.tree.alarms().clone(), vehicle.tree.panels().clone());
+    }
     if let Err(e) = vehicle.tree.start().await {
         eprintln!("error: {e}");
         return ExitCode::FAILURE;
@@ -119,6 +127,9 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
     ready.abort();
     debug_assert_ne!(vehicle.tree.mode(), TreeMode::SafeState);
     drop(server);
+    if let Some(zenoh) = &link.zenoh {
+        zenoh.close().await;
+    }
     tracing::info!("stopped");
     ExitCode::SUCCESS
 }

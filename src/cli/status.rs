@@ -99,7 +99,8 @@ pub(crate) fn main(args: Args) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// The human-readable report: one line per actor, then the alarms. `DEPTH` is the mailbox
+/// The human-readable report: one line per actor, then the alarms, then each panel's
+/// fields (the link's: `peers.<name>.connected`, `outbox.<peer>/<stream>.depth`, …). `DEPTH` is the mailbox
 /// depth; `COUNTERS` the actor's published counters as `name=value`, by name.
 fn table(s: &TreeStatus) -> String {
     use std::fmt::Write;
@@ -252,5 +253,66 @@ mod tests {
             lines[6..],
             ["autopilot:", "  attitude_deg.roll: 1.5", "  battery: -", "  connected: true", "  mode: OFFBOARD"]
         );
+    }
+
+    #[test]
+    fn the_link_panel_shows_peers_outbox_and_counts_by_reason() {
+        use glide_link::shell::report::{LinkReport, OutboxReport, PeerReport};
+        let peer = PeerReport {
+            id: 2,
+            connected: true,
+            since_unix_us: Some(1_700_000_000_000_000),
+            connected_for_s: Some(12.5),
+            last_heard_s: Some(0.1),
+            tx_bytes_per_s: 80.0,
+            rx_bytes_per_s: 1200.0,
+            tx_bytes: 800,
+            rx_bytes: 12000,
+        };
+        let report = LinkReport {
+            transport: "zenoh".into(),
+            epoch: 1_700_000_000,
+            peers: [("uav-search".to_string(), peer)].into(),
+            outbox: [("uav-search/heartbeat".to_string(), OutboxReport { depth: 1, oldest_unacked_s: 0.2 })].into(),
+            outbox_bytes: 120,
+            quota_bytes: 1 << 26,
+            store_commits: 12,
+            store_writes: 40,
+            replay_messages: 3,
+            queued: 9,
+            sent: 9,
+            resent: 2,
+            control_sent: 30,
+            frames_received: 50,
+            acknowledged: 8,
+            delivered: 40,
+            expired_unsent: 0,
+            refused_quota_full: 0,
+            dropped_at_input: 0,
+            rejected: [("duplicate".to_string(), 4), ("unauthenticated".to_string(), 1)].into(),
+            rejected_by_peers: Default::default(),
+        };
+        let s = TreeStatus {
+            tree: "ugv".into(),
+            mode: "running".into(),
+            actors: vec![],
+            alarms: vec![],
+            panels: [("link".to_string(), serde_json::to_value(&report).unwrap())].into(),
+        };
+        let text = table(&s);
+        for line in [
+            "link:",
+            "  peers.uav-search.connected: true",
+            "  peers.uav-search.connected_for_s: 12.5",
+            "  peers.uav-search.rx_bytes_per_s: 1200.0",
+            "  outbox.uav-search/heartbeat.depth: 1",
+            "  outbox.uav-search/heartbeat.oldest_unacked_s: 0.2",
+            "  delivered: 40",
+            "  resent: 2",
+            "  rejected.duplicate: 4",
+            "  rejected.unauthenticated: 1",
+        ] {
+            assert!(text.lines().any(|l| l == line), "`{line}` missing from:\n{text}");
+        }
     }
 }

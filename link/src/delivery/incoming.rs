@@ -84,7 +84,7 @@ impl InStream {
     pub(super) fn ack(&self, stream: Stream, epoch: u32) -> Ack {
         let mut selective = 0u64;
         for i in 0..64u64 {
-            if self.received(self.committed.saturating_add(2 + i)) {
+            if self.received(self.committed.saturating_add(1 + i)) {
                 selective |= 1 << i;
             }
         }
@@ -119,7 +119,8 @@ mod tests {
         s.commit(1);
         let ack = s.ack(Stream::Map, 3);
         assert_eq!((ack.cumulative, ack.epoch), (1, 3));
-        assert_eq!(ack.selected().collect::<Vec<_>>(), vec![4, 6]);
+        // 2 arrived (delivered, not yet durable), 3 and 5 did not.
+        assert_eq!(ack.selected().collect::<Vec<_>>(), vec![2, 4, 6]);
         s.commit(99);
         assert_eq!(s.committed, 2);
     }

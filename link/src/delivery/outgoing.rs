@@ -160,7 +160,7 @@ impl OutStream {
             let upper = self.cursor.unwrap_or((0, 0)).min((ack.epoch, highest));
             let holes = if lower <= upper { Some(self.entries.range_mut(lower..=upper)) } else { None };
             for (key, entry) in holes.into_iter().flatten() {
-                let bit = key.1.checked_sub(ack.cumulative.saturating_add(2));
+                let bit = key.1.checked_sub(ack.cumulative.saturating_add(1));
                 let selected = bit.is_some_and(|b| b < 64 && sel & (1 << b) != 0);
                 if !selected && entry.sends > 0 && now_us.saturating_sub(entry.last_sent_us) >= srtt {
                     entry.due_us = now_us;
@@ -286,8 +286,9 @@ mod tests {
         assert_eq!(q.due(100).len(), 4);
         assert!(q.mark_sent((1, 1), 100, &rtt));
         assert_eq!(q.due(299), vec![(1, 2), (1, 3), (1, 4)]);
-        // 2 and 4 arrived (bits 0 and 2 above cumulative 0 name seqs 2 and 4): 3 is a hole.
-        let ack = Ack { stream: Stream::Map, epoch: 1, cumulative: 0, selective: 0b101 };
+        // 2 and 4 arrived (bits 1 and 3 above cumulative 0 name seqs 2 and 4): 3 is a hole,
+        // and so is 1, resent too recently to be due again.
+        let ack = Ack { stream: Stream::Map, epoch: 1, cumulative: 0, selective: 0b1010 };
         q.ack(&ack, 150, &rtt);
         assert_eq!(q.due(150), vec![(1, 3)]);
     }

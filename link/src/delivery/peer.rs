@@ -79,10 +79,13 @@ impl Peer {
     }
 
     /// An authenticated frame arrived from the peer: after a silence, everything in flight
-    /// to it for longer than a round trip goes again at once.
+    /// to it goes again at once, in priority order. What was sent into the silence is most
+    /// likely lost however recently it went (a transport coming back may carry frames
+    /// before the peer's routes are known), and a copy that did arrive costs a duplicate.
+    /// At the first contact only what went out longer than a round trip ago goes again.
     pub(super) fn heard(&mut self, now_us: u64, silence_us: u64) {
         if self.last_heard_us.is_none_or(|t| now_us.saturating_sub(t) > silence_us) {
-            let min_age = self.rtt.srtt_us();
+            let min_age = if self.last_heard_us.is_some() { 0 } else { self.rtt.srtt_us() };
             for q in self.out.values_mut() {
                 q.reset_backoff(now_us, min_age, &self.rtt);
             }

@@ -22,15 +22,16 @@ pub struct Ack {
     /// Every sequence number up to this one is consumed and durable at the receiver: the
     /// sender may forget them.
     pub cumulative: u64,
-    /// Bit `i` set: sequence number `cumulative + 2 + i` has arrived (not yet durable; the
-    /// sender keeps it but need not resend it soon).
+    /// Bit `i` set: sequence number `cumulative + 1 + i` has arrived (not yet durable; the
+    /// sender keeps it but need not resend it soon). The cumulative number is what is
+    /// durable, so the one after it may well have arrived too.
     pub selective: u64,
 }
 
 impl Ack {
     /// The sequence numbers the selective bitmap names.
     pub fn selected(&self) -> impl Iterator<Item = u64> + '_ {
-        (0..64u64).filter(|i| self.selective & (1 << i) != 0).map(|i| self.cumulative.saturating_add(2 + i))
+        (0..64u64).filter(|i| self.selective & (1 << i) != 0).map(|i| self.cumulative.saturating_add(1 + i))
     }
 }
 

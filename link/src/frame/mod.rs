@@ -38,7 +38,7 @@
 //! 42      24    sync block, if flagged: now_us (8), echo_us (8; u64::MAX: none),
 //!               echo_held_us (4), echo_epoch (4)
 //! ..      21×n  acknowledgements: stream (1), epoch (4), cumulative seq (8),
-//!               selective bitmap (8; bit i: seq cumulative + 2 + i received)
+//!               selective bitmap (8; bit i: seq cumulative + 1 + i received)
 //! ..      14×m  rejection notices: stream (1), epoch (4), seq (8), reason (1)
 //! ..      16    Poly1305 tag over every byte before it
 //! ```

@@ -12,11 +12,16 @@
 //! [`LinkStore::record`] commits an [`Output::Persist`](crate::Output::Persist), and its
 //! receipt resolving is the endpoint's [`Input::Durable`](crate::Input::Durable).
 //!
+//! The receiver also journals every never-drop message it was delivered
+//! ([`LinkStore::record_delivered`], in the same commit as the marks that acknowledge
+//! them); [`LinkStore::journal`] is what a restarted vehicle replays to its cores.
+//!
 //! What survives a crash (a kill, a power loss): every entry and mark whose receipt
 //! resolved. What may not: writes whose receipts had not resolved; their sequence numbers
 //! belonged to the boot that crashed and are never reused.
 
 mod error;
+mod journal;
 mod quota;
 mod receipt;
 mod tables;
@@ -31,17 +36,18 @@ use std::sync::mpsc::{channel, Sender};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
-use glide_messages::{VehicleId, WireMessage};
+use glide_messages::{decode_frame, encode_frame, VehicleId, WireMessage};
 use redb::{Database, Durability, ReadableDatabase, ReadableTable};
 
-use crate::delivery::{Composer, Floor, Mark, Persist, Restored};
+use crate::delivery::{Composer, Delivered, Floor, Mark, Persist, Restored};
 use crate::frame::SALT_LEN;
-use crate::identity::{EntryKey, Outgoing};
+use crate::identity::{EntryKey, MessageId, Outgoing};
 use crate::key::Keyring;
 use crate::stream::{Stream, StreamClass};
 
+pub(crate) use journal::JournalBook;
 use quota::Quota;
-use tables::{entry_key, FLOORS, MARKS, META, OUTBOX};
+use tables::{entry_key, FLOORS, JOURNAL, MARKS, META, OUTBOX};
 use writer::{Op, WriterStats};
 
 /// How a store is set up.
@@ -56,6 +62,17 @@ pub struct StoreConfig {
     pub min_epoch: u32,
     /// How long a scout task lives, microseconds on the sender's monotonic clock.
     pub scout_task_lifetime_us: u64,
+    /// Most bytes of delivered never-drop messages the receiver's journal keeps (past it
+    /// the oldest map evidence goes; victims and recovery requests stay).
+    pub journal_bytes: u64,
+}
+
+impl StoreConfig {
+    /// A store for `vehicle` with `quota_bytes` of outbox and the defaults otherwise: no
+    /// least epoch, 10 s scout tasks, a 64 MiB journal.
+    pub fn new(vehicle: VehicleId, quota_bytes: u64) -> StoreConfig {
+        StoreConfig { vehicle, quota_bytes, min_epoch: 0, scout_task_lifetime_us: 10_000_000, journal_bytes: 64 << 20 }
+    }
 }
 
 /// A message numbered, sealed and on its way to disk.
@@ -82,6 +99,7 @@ pub struct StoreStats {
 struct Inner {
     composer: Composer,
     quota: Quota,
+    journal: JournalBook,
     ops: Option<Sender<Op>>,
 }
 
@@ -89,6 +107,7 @@ struct Inner {
 #[derive(Debug)]
 pub struct LinkStore {
     epoch: u32,
+    journaled: Vec<Delivered>,
     inner: Mutex<Inner>,
     poisoned: Arc<AtomicBool>,
     stats: Arc<WriterStats>,
@@ -104,6 +123,11 @@ impl LinkStore {
             Database::create(path).map_err(|e| StoreError::Open { path: path.to_path_buf(), reason: e.to_string() })?;
         let epoch = begin_boot(&db, config.min_epoch)?;
         let restored = load(&db)?;
+        let (journaled, sizes) = load_journal(&db)?;
+        let mut journal = JournalBook::new(config.journal_bytes);
+        for (id, len) in sizes {
+            journal.insert(id, len);
+        }
         let mut quota = Quota::new(config.quota_bytes);
         for entry in &restored.outbox {
             quota.insert(entry.key, entry.frame.len() as u64, entry.expiry);
@@ -119,8 +143,8 @@ impl LinkStore {
                 .map_err(|e| StoreError::Open { path: path.to_path_buf(), reason: e.to_string() })?
         };
         let composer = Composer::new(config.vehicle, epoch, keyring, config.scout_task_lifetime_us);
-        let inner = Mutex::new(Inner { composer, quota, ops: Some(tx) });
-        Ok((LinkStore { epoch, inner, poisoned, stats, writer: Some(writer) }, restored))
+        let inner = Mutex::new(Inner { composer, quota, journal, ops: Some(tx) });
+        Ok((LinkStore { epoch, journaled, inner, poisoned, stats, writer: Some(writer) }, restored))
     }
 
     fn lock(&self) -> MutexGuard<'_, Inner> {
@@ -205,10 +229,38 @@ impl LinkStore {
 
     /// Commit the receiver's marks and floors of `persist`.
     pub fn record(&self, persist: &Persist) -> Result<Receipt, StoreError> {
-        let inner = self.lock();
+        self.record_delivered(persist, &[])
+    }
+
+    /// Commit the receiver's marks and floors of `persist`, and journal the never-drop
+    /// messages among `delivered` (those the endpoint delivered in the step that asked for
+    /// `persist`) in the same commit.
+    pub fn record_delivered(&self, persist: &Persist, delivered: &[Delivered]) -> Result<Receipt, StoreError> {
+        let mut inner = self.lock();
+        let mut journal = Vec::new();
+        let mut forget = Vec::new();
+        for d in delivered.iter().filter(|d| d.id.stream.class() == StreamClass::NeverDrop) {
+            // A message the endpoint delivered was decoded from a frame: it encodes.
+            let Ok(frame) = encode_frame(&d.message) else { continue };
+            forget.extend(inner.journal.insert(d.id, frame.len() as u64));
+            journal.push((d.id, frame));
+        }
+        journal.retain(|(id, _)| !forget.contains(id));
         let (receipt, done) = Receipt::new();
-        Self::submit(&inner, Op::Marks { marks: persist.marks.clone(), floors: persist.floors.clone(), done })?;
+        let op = Op::Marks { marks: persist.marks.clone(), floors: persist.floors.clone(), journal, forget, done };
+        Self::submit(&inner, op)?;
         Ok(receipt)
+    }
+
+    /// The never-drop messages this vehicle had been delivered (and acknowledged) when the
+    /// store was opened, by identity: per (source, epoch, stream) in sequence order.
+    pub fn journal(&self) -> &[Delivered] {
+        &self.journaled
+    }
+
+    /// Bytes the journal holds.
+    pub fn journal_bytes(&self) -> u64 {
+        self.lock().journal.used()
     }
 
     /// A receipt that resolves once every write issued before it is durable.
@@ -245,6 +297,7 @@ fn begin_boot(db: &Database, min_epoch: u32) -> Result<u32, StoreError> {
         outbox.retain(|(_, stream, _, _), _| stream != code).map_err(StoreError::db)?;
         txn.open_table(MARKS).map_err(StoreError::db)?;
         txn.open_table(FLOORS).map_err(StoreError::db)?;
+        txn.open_table(JOURNAL).map_err(StoreError::db)?;
         epoch
     };
     txn.commit().map_err(StoreError::db)?;
@@ -279,4 +332,25 @@ fn load(db: &Database) -> Result<Restored, StoreError> {
         restored.floors.push(Floor { source: VehicleId(source.value()), epoch: epoch.value() });
     }
     Ok(restored)
+}
+
+/// The journal as read at open: the messages, and each entry's stored size.
+type Journal = (Vec<Delivered>, Vec<(MessageId, u64)>);
+
+/// Read the journal.
+fn load_journal(db: &Database) -> Result<Journal, StoreError> {
+    let txn = db.begin_read().map_err(StoreError::db)?;
+    let table = txn.open_table(JOURNAL).map_err(StoreError::db)?;
+    let (mut delivered, mut sizes) = (Vec::new(), Vec::new());
+    for item in table.iter().map_err(StoreError::db)? {
+        let (key, frame) = item.map_err(StoreError::db)?;
+        let (source, epoch, stream, seq) = key.value();
+        let stream =
+            Stream::from_code(stream).ok_or_else(|| StoreError::Corrupt(format!("journal stream {stream}")))?;
+        let id = MessageId { source: VehicleId(source), epoch, stream, seq };
+        let message = decode_frame(frame.value()).map_err(|e| StoreError::Corrupt(format!("journal {id:?}: {e}")))?;
+        sizes.push((id, frame.value().len() as u64));
+        delivered.push(Delivered { id, message });
+    }
+    Ok((delivered, sizes))
 }

@@ -5,10 +5,20 @@ use std::time::Duration;
 
 use super::error::StoreError;
 
-#[derive(Debug, Default)]
+/// Called once with a receipt's outcome, on whichever thread resolves it.
+type Callback = Box<dyn FnOnce(Result<(), StoreError>) + Send>;
+
+#[derive(Default)]
 struct Shared {
     state: Mutex<Option<Result<(), StoreError>>>,
+    callbacks: Mutex<Vec<Callback>>,
     ready: Condvar,
+}
+
+impl std::fmt::Debug for Shared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Shared").field("state", &*self.state.lock().unwrap_or_else(|p| p.into_inner())).finish()
+    }
 }
 
 /// Resolves once the store's writer has committed (durably) the write it was issued for,
@@ -48,6 +58,21 @@ impl Receipt {
         }
     }
 
+    /// Call `f` with the outcome once it is known: at once (on this thread) if it already
+    /// is, otherwise on the store's writer thread right after the commit. `f` must not
+    /// block: it is how an async shell learns of durability without a thread per receipt.
+    pub fn on_resolved(&self, f: impl FnOnce(Result<(), StoreError>) + Send + 'static) {
+        let mut callbacks = self.0.callbacks.lock().unwrap_or_else(|p| p.into_inner());
+        // Read the outcome under the callbacks' lock: `finish` takes it before running them.
+        match self.try_result() {
+            Some(result) => {
+                drop(callbacks);
+                f(result);
+            }
+            None => callbacks.push(Box::new(f)),
+        }
+    }
+
     /// Block until the outcome is known or `timeout` passes.
     pub fn wait_timeout(&self, timeout: Duration) -> Option<Result<(), StoreError>> {
         let state = self.lock();
@@ -78,9 +103,16 @@ impl Drop for Resolver {
 }
 
 fn finish(shared: &Shared, result: Result<(), StoreError>) {
-    let mut state = shared.state.lock().unwrap_or_else(|p| p.into_inner());
-    *state = Some(result);
-    shared.ready.notify_all();
+    let callbacks = {
+        let mut callbacks = shared.callbacks.lock().unwrap_or_else(|p| p.into_inner());
+        let mut state = shared.state.lock().unwrap_or_else(|p| p.into_inner());
+        *state = Some(result.clone());
+        shared.ready.notify_all();
+        std::mem::take(&mut *callbacks)
+    };
+    for f in callbacks {
+        f(result.clone());
+    }
 }
 
 #[cfg(test)]
@@ -103,5 +135,18 @@ mod tests {
         let (receipt, resolver) = Receipt::new();
         drop(resolver);
         assert_eq!(receipt.wait(), Err(StoreError::Closed));
+    }
+
+    #[test]
+    fn callbacks_run_once_whether_registered_before_or_after_resolution() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (receipt, resolver) = Receipt::new();
+        let early = tx.clone();
+        receipt.on_resolved(move |r| early.send(("before", r)).unwrap());
+        assert!(rx.try_recv().is_err(), "nothing before the commit");
+        resolver.resolve(Ok(()));
+        receipt.on_resolved(move |r| tx.send(("after", r)).unwrap());
+        let got: Vec<_> = rx.try_iter().collect();
+        assert_eq!(got, vec![("before", Ok(())), ("after", Ok(()))]);
     }
 }

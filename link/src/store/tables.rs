@@ -3,7 +3,7 @@
 use glide_messages::VehicleId;
 use redb::TableDefinition;
 
-use crate::identity::EntryKey;
+use crate::identity::{EntryKey, MessageId};
 use crate::stream::Stream;
 
 /// Counters that outlive a boot: `"epoch"`, the boot epoch of the last open.
@@ -14,6 +14,14 @@ pub(super) const OUTBOX: TableDefinition<'_, (u16, u8, u32, u64), &[u8]> = Table
 pub(super) const MARKS: TableDefinition<'_, (u16, u32, u8), u64> = TableDefinition::new("marks");
 /// The receiver's floors: source → its oldest live boot epoch.
 pub(super) const FLOORS: TableDefinition<'_, u16, u32> = TableDefinition::new("floors");
+
+/// The receiver's journal: (source, epoch, stream, seq) → the delivered message's frame.
+pub(super) const JOURNAL: TableDefinition<'_, (u16, u32, u8, u64), &[u8]> = TableDefinition::new("journal");
+
+/// The key under which a delivered message's identity is journaled.
+pub(super) fn journal_key(id: &MessageId) -> (u16, u32, u8, u64) {
+    (id.source.0, id.epoch, id.stream.code(), id.seq)
+}
 
 /// The key under which `key` is stored.
 pub(super) fn outbox_key(key: &EntryKey) -> (u16, u8, u32, u64) {

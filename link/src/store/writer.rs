@@ -14,13 +14,13 @@ use std::sync::Arc;
 use redb::{Database, Durability, ReadableTable};
 
 use crate::delivery::{Floor, Mark};
-use crate::identity::EntryKey;
+use crate::identity::{EntryKey, MessageId};
 use crate::stream::Stream;
 use glide_messages::VehicleId;
 
 use super::error::StoreError;
 use super::receipt::Resolver;
-use super::tables::{outbox_key, FLOORS, MARKS, OUTBOX};
+use super::tables::{journal_key, outbox_key, FLOORS, JOURNAL, MARKS, OUTBOX};
 
 /// Most writes in one commit.
 pub(super) const MAX_GROUP: usize = 1024;
@@ -34,8 +34,15 @@ pub(super) enum Op {
     DeleteUpTo { dest: VehicleId, stream: Stream, epoch: u32, seq: u64 },
     /// Delete one entry.
     Delete(EntryKey),
-    /// Raise the receiver's marks and floors.
-    Marks { marks: Vec<Mark>, floors: Vec<Floor>, done: Resolver },
+    /// Raise the receiver's marks and floors; journal the messages they acknowledge and
+    /// delete the journal entries evicted to make room.
+    Marks {
+        marks: Vec<Mark>,
+        floors: Vec<Floor>,
+        journal: Vec<(MessageId, Vec<u8>)>,
+        forget: Vec<MessageId>,
+        done: Resolver,
+    },
     /// Resolve once everything before it is durable.
     Flush(Resolver),
 }
@@ -88,6 +95,7 @@ fn commit(db: &Database, group: &[Op]) -> Result<(), StoreError> {
         let mut outbox = txn.open_table(OUTBOX).map_err(StoreError::db)?;
         let mut marks = txn.open_table(MARKS).map_err(StoreError::db)?;
         let mut floors = txn.open_table(FLOORS).map_err(StoreError::db)?;
+        let mut journaled = txn.open_table(JOURNAL).map_err(StoreError::db)?;
         for op in group {
             match op {
                 Op::Put { key, frame, evict, .. } => {
@@ -103,7 +111,13 @@ fn commit(db: &Database, group: &[Op]) -> Result<(), StoreError> {
                 Op::Delete(key) => {
                     outbox.remove(outbox_key(key)).map_err(StoreError::db)?;
                 }
-                Op::Marks { marks: new_marks, floors: new_floors, .. } => {
+                Op::Marks { marks: new_marks, floors: new_floors, journal, forget, .. } => {
+                    for (id, frame) in journal {
+                        journaled.insert(journal_key(id), &frame[..]).map_err(StoreError::db)?;
+                    }
+                    for id in forget {
+                        journaled.remove(journal_key(id)).map_err(StoreError::db)?;
+                    }
                     for m in new_marks {
                         let key = (m.source.0, m.epoch, m.stream.code());
                         let old = marks.get(key).map_err(StoreError::db)?.map(|v| v.value()).unwrap_or(0);

@@ -38,7 +38,7 @@ impl Hub {
         for (id, ep) in self.endpoints.iter_mut() {
             if *id != from && ep.connected {
                 ep.stats.received += 1;
-                let _ = ep.inbox.send(Delivery { from, message: message.clone() });
+                let _ = ep.inbox.send(Delivery { from, message: message.clone(), id: None });
             }
         }
     }
@@ -151,7 +151,7 @@ mod tests {
         let mut sa = a.subscribe();
         let mut sb = b.subscribe();
         a.send(hb(1, 0)).unwrap();
-        assert_eq!(sb.try_recv().unwrap(), Delivery { from: VehicleId(1), message: hb(1, 0) });
+        assert_eq!(sb.try_recv().unwrap(), Delivery { from: VehicleId(1), message: hb(1, 0), id: None });
         assert!(sa.try_recv().is_none());
         assert_eq!(a.stats().sent, 1);
         assert_eq!(b.stats().received, 1);
