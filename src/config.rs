@@ -113,6 +113,9 @@ pub(crate) struct VehicleConfig {
     /// The file this config was loaded from (absolute), for isolated children to load.
     #[serde(skip)]
     pub(crate) source: Option<PathBuf>,
+    /// The `--set KEY=VALUE` settings laid over the file, which isolated children load too.
+    #[serde(skip)]
+    pub(crate) overrides: Vec<String>,
 }
 
 /// The actors whose core can run in a child process (`isolation = "process"`).
@@ -121,15 +124,22 @@ pub(crate) const ISOLATABLE: &[&str] = &[glide_planner::isolated::CHILD_NAME];
 impl VehicleConfig {
     /// Load and validate `path`.
     pub(crate) fn load(path: &Path) -> Result<Self, ConfigError> {
-        let mut cfg: Self = config::load_toml_then(path, Self::with_fleet(path))?;
+        Self::load_with(path, &[])
+    }
+
+    /// Load `path` with the `--set KEY=VALUE` `settings` laid over it, and validate the whole.
+    pub(crate) fn load_with(path: &Path, settings: &[String]) -> Result<Self, ConfigError> {
+        let overrides = config::parse_overrides(path, settings)?;
+        let mut cfg: Self = config::load_toml_with_then(path, &overrides, Self::with_fleet(path))?;
         cfg.source = Some(std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()));
+        cfg.overrides = settings.to_vec();
         Ok(cfg)
     }
 
-    /// Load `path` for a subcommand: on error, say why on stderr and give the config
-    /// error's exit code (2).
-    pub(crate) fn load_or_exit(path: &Path) -> Result<Self, std::process::ExitCode> {
-        Self::load(path).map_err(|e| {
+    /// Load `path` (with `settings` laid over it) for a subcommand: on error, say why on
+    /// stderr and give the config error's exit code (2).
+    pub(crate) fn load_or_exit(path: &Path, settings: &[String]) -> Result<Self, std::process::ExitCode> {
+        Self::load_with(path, settings).map_err(|e| {
             eprintln!("error: {e}");
             std::process::ExitCode::from(ConfigError::EXIT_CODE)
         })

@@ -38,7 +38,7 @@ pub(crate) fn channel(cfg: &VehicleConfig, name: &str) -> IsolationConfig {
 
 /// How to start child `name`, when the config isolates it (the detector always runs in
 /// its own process): this executable, with the hidden subcommand, the log settings of this
-/// process and the same config file.
+/// process, the same config file and the same `--set` settings.
 pub(crate) fn process_args(cfg: &VehicleConfig, name: &str) -> Result<Option<ProcessChildArgs>, IsolationError> {
     let always = name == glide_detection::host::CHILD_NAME;
     if !always && cfg.supervisor.isolation_of(name) != Isolation::Process {
@@ -48,6 +48,7 @@ pub(crate) fn process_args(cfg: &VehicleConfig, name: &str) -> Result<Option<Pro
     let program = std::env::current_exe().map_err(|source| IsolationError::Exe { child: name.to_string(), source })?;
     let mut args: Vec<std::ffi::OsString> = crate::log_args().into_iter().map(Into::into).collect();
     args.extend([CHILD_SUBCOMMAND.into(), "--child".into(), name.into(), "--config".into(), config.into()]);
+    args.extend(cfg.overrides.iter().flat_map(|s| ["--set".into(), s.into()]));
     let command = ChildCommand { program, args, env: Vec::new() };
     Ok(Some(ProcessChildArgs {
         name: name.to_string(),

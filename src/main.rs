@@ -10,6 +10,7 @@ mod cli;
 mod config;
 #[cfg(test)]
 mod conformance;
+mod fleet;
 mod inbox;
 mod isolation;
 mod link;
@@ -58,6 +59,8 @@ enum Command {
     Kill(cli::kill::Args),
     /// Operator reset of a vehicle holding its safe state.
     Reset(cli::reset::Args),
+    /// Operator hold: the vehicle engages its safe state now (brake, hold position).
+    Hold(cli::hold::Args),
     /// Run one lock-step simulated mission, print its summary and write its picture.
     Sim(cli::sim::Args),
     /// Reproduce the paper's Table I on generated worlds (or Table II on its hardware
@@ -65,6 +68,9 @@ enum Command {
     Ablation(cli::ablation::Args),
     /// Run the detector on one image: print the detections or draw them.
     Detect(cli::detect::Args),
+    /// The whole fleet on this host: three vehicle processes against the simulated world,
+    /// judged, summarised and drawn (`glide fleet stop` ends a running one).
+    Fleet(cli::fleet::Args),
     /// Host one process-isolated actor for its supervisor (started by `glide run`).
     #[command(name = "__isolated-child", hide = true)]
     IsolatedChild(cli::isolated_child::Args),
@@ -102,9 +108,11 @@ fn main() -> ExitCode {
         Command::Status(args) => cli::status::main(args),
         Command::Kill(args) => cli::kill::main(args),
         Command::Reset(args) => cli::reset::main(args),
+        Command::Hold(args) => cli::hold::main(args),
         Command::Sim(args) => cli::sim::main(args),
         Command::Ablation(args) => cli::ablation::main(args),
         Command::Detect(args) => cli::detect::main(args),
+        Command::Fleet(args) => cli::fleet::main(args),
         Command::IsolatedChild(args) => cli::isolated_child::main(args),
     }
 }

@@ -127,7 +127,7 @@ pub(crate) fn build(
     let tree = SupervisionTree::new(&cfg.vehicle.name, spec, safe_state(hooks, heartbeat), hardware)?;
     if let Some((peers, progress)) = ugv {
         peers.bind(tree.registry())?;
-        progress.attach(tree.alarms().clone());
+        progress.attach(tree.alarms().clone(), tree.panels().clone());
     }
     if let Some(parts) = &uav {
         parts.bind(tree.registry())?;

@@ -154,7 +154,10 @@ const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
 
 /// `camera-sim` (`[live] camera`, `--simulate` only): the world rendered from the simulated
 /// airframe's true pose with the `[camera]` intrinsics, into the camera service.
-fn rendered_camera_child(cfg: &VehicleConfig, tap: glide_sim_live::AirframeTap) -> Result<ChildSpec, UavError> {
+pub(crate) fn rendered_camera_child(
+    cfg: &VehicleConfig,
+    tap: glide_sim_live::AirframeTap,
+) -> Result<ChildSpec, UavError> {
     let model = cfg.camera.model()?;
     if model.distortion != glide_geolocation::calibration::Distortion::None {
         tracing::warn!("the rendered camera is an ideal pinhole: the [camera] lens distortion is not drawn");

@@ -11,6 +11,7 @@ use glide_drive_by_wire::actor::{self as dbw, DbwMsg, DbwPeerMsg, FirmwareMemory
 use glide_emergency_brake::actor::{BrakeShellCounters, EmergencyBrakeMsg};
 use glide_mapping::actor::MappingMsg;
 use glide_mapping::grid_service::GridOut;
+use glide_messages::wire::WireMessage;
 use glide_messages::{Area, Point2, VehicleId};
 use glide_ordering::actor::OrderingMsg;
 use glide_planner::actor::PlannerMsg;
@@ -18,7 +19,7 @@ use glide_recovery::actor::RecoveryMsg;
 use glide_roles::ugv::{Delivery, UgvOutput, UgvWiring};
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
-use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, LookupError, Peer, Registry, Severity};
+use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, LookupError, PanelBoard, Peer, Registry, Severity};
 use glide_scout_tasking::actor::ScoutTaskingMsg;
 use glide_tracking::actor::TrackingMsg;
 use glide_tracking::Arrival;
@@ -105,6 +106,7 @@ impl UgvPeers {
         if let Some(tap) = self.tap.get() {
             tap(Tapped::Output(&out));
         }
+        self.progress.observe(&out);
         let mut wiring = self.wiring.lock().unwrap_or_else(|e| e.into_inner());
         wiring.route(out, &mut |_edge, delivery| self.deliver(delivery));
     }
@@ -140,22 +142,68 @@ impl UgvPeers {
     }
 }
 
-/// The mission's progress as `glide status` shows it (alarms `mission/victim-reached` and
-/// `mission/victim-unreachable`).
+/// The mission's progress as `glide status` shows it: the panel [`MISSION_PANEL`] and the
+/// alarms `mission/victim-reached` and `mission/victim-unreachable`.
 #[derive(Clone, Default)]
 pub(crate) struct MissionProgress {
     reached: Arc<AtomicU64>,
     unreachable: Arc<AtomicU64>,
     alarms: Arc<Mutex<Option<AlarmBoard>>>,
+    panel: Arc<Mutex<(MissionPanel, Option<PanelBoard>)>>,
+}
+
+/// The UGV's mission panel in `glide status`.
+pub(crate) const MISSION_PANEL: &str = "mission";
+
+/// What the panel [`MISSION_PANEL`] shows: the victims the vehicle was told of (by the
+/// fleet's detections or known from the start), the obstacle reports it received, the plans
+/// it made, what it reached.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+struct MissionPanel {
+    /// Every victim position the wiring received, in order (a re-detection of one victim
+    /// is listed again).
+    victims: Vec<Point2>,
+    /// Obstacle reports received from the fleet.
+    obstacles: u64,
+    /// Plans made (the first and every replan).
+    plans: u64,
+    /// Victims reached.
+    reached: u64,
+    /// Victims given up as unreachable.
+    unreachable: u64,
 }
 
 impl MissionProgress {
-    /// Report alarms on `board` from now on.
-    pub(crate) fn attach(&self, board: AlarmBoard) {
+    /// Report alarms on `board` and the panel on `panels` from now on.
+    pub(crate) fn attach(&self, board: AlarmBoard, panels: PanelBoard) {
         *self.alarms.lock().unwrap_or_else(|p| p.into_inner()) = Some(board);
+        let mut panel = self.panel.lock().unwrap_or_else(|p| p.into_inner());
+        panels.publish(MISSION_PANEL, &panel.0);
+        panel.1 = Some(panels);
+    }
+
+    /// Count what the wiring routes that the panel shows.
+    fn observe(&self, out: &UgvOutput) {
+        match out {
+            UgvOutput::Fleet(WireMessage::VictimDetection(d)) => self.update(|p| p.victims.push(d.position)),
+            UgvOutput::Fleet(WireMessage::ObstacleReport(_)) => self.update(|p| p.obstacles += 1),
+            UgvOutput::KnownVictims(v) => self.update(|p| p.victims.extend(v)),
+            UgvOutput::Plan(_) => self.update(|p| p.plans += 1),
+            _ => {}
+        }
+    }
+
+    /// Change the panel with `f` and republish it.
+    fn update(&self, f: impl FnOnce(&mut MissionPanel)) {
+        let mut panel = self.panel.lock().unwrap_or_else(|p| p.into_inner());
+        f(&mut panel.0);
+        if let Some(board) = &panel.1 {
+            board.publish(MISSION_PANEL, &panel.0);
+        }
     }
 
     fn reached(&self, a: &Arrival) {
+        self.update(|p| p.reached += 1);
         let n = self.reached.fetch_add(1, AtomicOrdering::Relaxed) + 1;
         let (x, y) = (a.victim.x, a.victim.y);
         tracing::info!(x, y, standoff_m = a.standoff_m, reached = n, "victim reached");
@@ -167,6 +215,7 @@ impl MissionProgress {
     }
 
     fn unreachable(&self, v: Point2) {
+        self.update(|p| p.unreachable += 1);
         let n = self.unreachable.fetch_add(1, AtomicOrdering::Relaxed) + 1;
         self.raise(
             "mission/victim-unreachable",

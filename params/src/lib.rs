@@ -16,11 +16,15 @@
 mod error;
 mod fleet;
 mod load;
+mod overrides;
 mod validate;
 mod vehicle;
 
 pub use error::{ConfigError, ConfigErrorKind};
 pub use fleet::{Datum, FleetConfig, Role, VehicleEntry};
-pub use load::{line_of_key_path, load_toml, load_toml_then, parse_toml, parse_toml_then};
+pub use load::{
+    line_of_key_path, load_toml, load_toml_then, load_toml_with_then, parse_toml, parse_toml_then, parse_toml_with_then,
+};
+pub use overrides::{parse_overrides, Override};
 pub use validate::{Validate, Validator};
 pub use vehicle::UgvParams;

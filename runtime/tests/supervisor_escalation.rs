@@ -102,6 +102,39 @@ async fn exceeding_the_root_intensity_engages_the_safe_state_once_and_holds() {
 }
 
 #[tokio::test]
+async fn an_operator_hold_engages_the_safe_state_and_lets_the_process_stop() {
+    let (hook, journal) = (RecordingHook::default(), Journal::default());
+    let tree = escalating_tree(&hook, &journal);
+    tree.start().await.unwrap();
+    journal.take();
+    tree.hold().await.unwrap();
+    assert_eq!(tree.mode(), TreeMode::SafeState);
+    assert!(eventually(|| hook.engaged.load(Ordering::SeqCst) == 1), "the hook runs on its own thread");
+    assert_eq!(journal.take(), ["stop dbw", "stop heartbeat"], "every actor stopped, last started first");
+    let t = hook.ticks.load(Ordering::SeqCst);
+    assert!(eventually(|| hook.ticks.load(Ordering::SeqCst) >= t + 3), "the hook holds");
+    // A second hold changes nothing; the operator's hold does not keep the process up.
+    tree.hold().await.unwrap();
+    assert_eq!(hook.engaged.load(Ordering::SeqCst), 1);
+    tree.shutdown().await.unwrap();
+    assert_eq!(tree.mode(), TreeMode::Stopped);
+}
+
+#[tokio::test]
+async fn a_held_operator_hold_is_released_by_a_reset() {
+    let (hook, journal) = (RecordingHook::default(), Journal::default());
+    let tree = escalating_tree(&hook, &journal);
+    tree.start().await.unwrap();
+    tree.hold().await.unwrap();
+    journal.take();
+    tree.reset().await.unwrap();
+    assert_eq!(hook.released.load(Ordering::SeqCst), 1);
+    assert_eq!(tree.mode(), TreeMode::Running);
+    assert_eq!(journal.take(), ["start heartbeat", "start dbw"]);
+    tree.shutdown().await.unwrap();
+}
+
+#[tokio::test]
 async fn a_nested_supervisor_escalates_to_its_parent() {
     let (hook, journal) = (RecordingHook::default(), Journal::default());
     let nav = SupervisorSpec::new(Strategy::OneForOne)

@@ -28,6 +28,9 @@ pub struct LiveConfig {
     pub lidar_window_m: f64,
     /// Ask drive-by-wire to engage when PACMOD stands by (the safety driver's button).
     pub engage: bool,
+    /// The UGV knows the world's victims from the start, as a mission file would give
+    /// them. Off: it learns them only from the fleet's detections over the link.
+    pub announce_victims: bool,
     /// UAVs: the simulated airframe starts hovering this high above its start, metres (0: on
     /// the ground, as a real one does before take-off).
     pub airborne_m: f64,
@@ -52,6 +55,7 @@ impl Default for LiveConfig {
             lidar_rate_hz: 10.0,
             lidar_window_m: 10.0,
             engage: true,
+            announce_victims: true,
             airborne_m: 0.0,
             camera: false,
             camera_rate_hz: 10.0,

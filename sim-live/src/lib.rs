@@ -5,7 +5,9 @@
 //! kinematic bicycle model (`glide_sim::vehicle`) under whatever the shared simulated
 //! PACMOD applies, the LiDAR window (`glide_sim::sensors::lidar_window`) into mapping, and
 //! the body-centre pose into every actor that follows the vehicle and the heartbeat. The
-//! victims of the world (or of `[live] victims`) go to ordering as detections would. It
+//! victims of the world (or of `[live] victims`) go to ordering as detections would, unless
+//! `[live] announce_victims = false` (the fleet's own search reports them). Its panel `world`
+//! shows the cart's true pose and the world's own judge (victims reached, contacts). It
 //! plays the operator's part once: it asks drive-by-wire to engage when PACMOD stands by
 //! (`engage = true`, the default), as a safety driver would at the start of a mission.
 //!

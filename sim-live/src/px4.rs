@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use glide_autopilot::clock::monotonic_us;
 use glide_autopilot::sim::{SimPose, SimPx4, SimPx4Config};
-use glide_runtime::supervisor::{ChildSpec, RestartType, StartError};
+use glide_runtime::supervisor::{ChildSpec, PanelBoard, RestartType, StartError};
 use glide_sim::camera::TruePose;
 use glide_sim::scout::{ScoutLimits, ScoutModel};
 use nalgebra::Vector3;
@@ -25,6 +25,20 @@ pub const CHILD_NAME: &str = "px4-sim";
 
 /// Telemetry and model steps per second.
 const RATE_HZ: f64 = 50.0;
+/// How often the panel [`PANEL`] is refreshed.
+const PANEL_PERIOD: Duration = Duration::from_millis(200);
+/// The simulated PX4's panel: where the airframe truly is and what PX4 is doing.
+pub const PANEL: &str = "px4-sim";
+
+/// The panel's document.
+#[derive(serde::Serialize)]
+struct Px4Panel {
+    /// `Position`, `Offboard`, `Mission`, `Loiter`.
+    mode: String,
+    armed: bool,
+    position_enu_m: [f64; 3],
+    mission_current: u16,
+}
 
 /// The bridge's address from an `udpin:HOST:PORT` connection (0.0.0.0 reads as loopback).
 fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
@@ -53,10 +67,10 @@ pub fn px4_child(
     system_id: u8,
     tap: Option<AirframeTap>,
 ) -> ChildSpec {
-    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         let bridge = bridge_addr(&connection).map_err(StartError::Factory)?;
         let at = [start[0], start[1], airborne_m];
-        Ok((Px4SimActor, (bridge, datum, at, system_id, tap.clone())))
+        Ok((Px4SimActor, (bridge, datum, at, system_id, tap.clone(), ctx.panels().clone())))
     })
 }
 
@@ -65,12 +79,12 @@ struct Px4SimActor;
 impl Actor for Px4SimActor {
     type Msg = String;
     type State = JoinHandle<()>;
-    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3], u8, Option<AirframeTap>);
+    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3], u8, Option<AirframeTap>, PanelBoard);
 
     async fn pre_start(
         &self,
         myself: ActorRef<String>,
-        (bridge, datum, start, system_id, tap): Self::Arguments,
+        (bridge, datum, start, system_id, tap, panels): Self::Arguments,
     ) -> Result<JoinHandle<()>, ActorProcessingErr> {
         let socket = UdpSocket::bind((Ipv4Addr::LOCALHOST, 0)).await?;
         socket.connect(bridge).await?;
@@ -79,7 +93,7 @@ impl Actor for Px4SimActor {
         let px4 = SimPx4::new(cfg, None);
         let model = ScoutModel::new(ScoutLimits::default(), start);
         Ok(tokio::spawn(async move {
-            if let Err(e) = serve(socket, px4, model, tap).await {
+            if let Err(e) = serve(socket, px4, model, tap, panels).await {
                 let _ = myself.cast(e);
             }
         }))
@@ -105,8 +119,10 @@ async fn serve(
     mut px4: SimPx4,
     mut model: ScoutModel,
     tap: Option<AirframeTap>,
+    panels: PanelBoard,
 ) -> Result<(), String> {
     let mut every = tokio::time::interval(Duration::from_secs_f64(1.0 / RATE_HZ));
+    let mut next_panel = Instant::now();
     every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut buf = vec![0u8; 2048];
     let mut last = Instant::now();
@@ -132,6 +148,15 @@ async fn serve(
                     attitude,
                     height_above_ground_m: model.position[2],
                 });
+                if now >= next_panel {
+                    next_panel = now + PANEL_PERIOD;
+                    panels.publish(PANEL, &Px4Panel {
+                        mode: format!("{:?}", px4.mode()),
+                        armed: px4.armed(),
+                        position_enu_m: model.position,
+                        mission_current: px4.mission_current(),
+                    });
+                }
                 if let Some(tap) = &tap {
                     let pose = TruePose { position_enu_m: model.position, attitude_flu_to_enu: attitude, ground_z_m: 0.0 };
                     *tap.lock().map_err(|_| "airframe tap poisoned".to_string())? = Some(pose);

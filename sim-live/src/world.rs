@@ -12,7 +12,7 @@ use glide_messages::wire::VehicleMode;
 use glide_messages::Point2;
 use glide_roles::ugv::UgvOutput;
 use glide_runtime::config::UgvParams;
-use glide_runtime::supervisor::{ChildSpec, RestartType, StartError};
+use glide_runtime::supervisor::{ChildSpec, PanelBoard, RestartType, StartError};
 use glide_sim::sensors::lidar_window;
 use glide_sim::vehicle::{Actuation, BicycleModel};
 use glide_sim::{TruthGrid, World};
@@ -33,6 +33,10 @@ const MAX_STEP: Duration = Duration::from_millis(100);
 const REPORT_PERIOD: Duration = Duration::from_secs(5);
 /// How often the engage check asks drive-by-wire for its status.
 const ENGAGE_PERIOD: Duration = Duration::from_secs(1);
+/// How often the panel [`PANEL`] is refreshed.
+const PANEL_PERIOD: Duration = Duration::from_millis(100);
+/// The world's panel in `glide status`: the vehicle's true pose and the world's own judge.
+pub const PANEL: &str = "world";
 
 /// What outlives the world's incarnations: the world itself and where the vehicle is.
 struct LiveShared {
@@ -46,7 +50,44 @@ struct LiveShared {
     /// Victims the vehicle's centre has not yet come within the arrival radius of (the
     /// world's own judge, as in the lock-step mission; it only observes).
     remaining: Mutex<Vec<Point2>>,
+    /// What the judge has seen: victims reached, contacts with obstacles.
+    judged: Mutex<Judged>,
     arrival_radius_m: f64,
+}
+
+/// The world's judge's record, as the panel [`PANEL`] shows it.
+#[derive(Debug, Default, Clone, serde::Serialize)]
+struct Judged {
+    /// Each victim reached: where, and after how many metres of driving.
+    reached: Vec<Reached>,
+    /// Times the vehicle's footprint came to touch an obstacle.
+    collisions: u64,
+}
+
+/// One victim reached.
+#[derive(Debug, Clone, serde::Serialize)]
+struct Reached {
+    x: f64,
+    y: f64,
+    driven_m: f64,
+}
+
+/// The panel's document.
+#[derive(serde::Serialize)]
+struct WorldPanel<'a> {
+    world: &'a str,
+    x: f64,
+    y: f64,
+    heading_rad: f64,
+    speed_mps: f64,
+    driven_m: f64,
+    /// Drive-by-wire engaged (PACMOD enabled).
+    enabled: bool,
+    /// The brake PACMOD applies, 0..1.
+    brake: f64,
+    victims: usize,
+    #[serde(flatten)]
+    judged: &'a Judged,
 }
 
 /// Where the simulated vehicle's senses go (the role's wiring) and the drive-by-wire actor
@@ -79,7 +120,7 @@ pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: St
     let WorldSetup { live, ugv, resolution_m, arrival_radius_m } = setup;
     let peers = out;
     let shared: Arc<Mutex<Option<Arc<LiveShared>>>> = Arc::new(Mutex::new(None));
-    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         let mut slot = shared.lock().unwrap_or_else(|p| p.into_inner());
         let s = match &*slot {
             Some(s) => s.clone(),
@@ -89,7 +130,7 @@ pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: St
                 s
             }
         };
-        Ok((WorldActor, s))
+        Ok((WorldActor, (s, ctx.panels().clone())))
     })
 }
 
@@ -109,6 +150,7 @@ fn load(
     Ok(LiveShared {
         cfg: cfg.clone(),
         remaining: Mutex::new(world.victims.clone()),
+        judged: Mutex::default(),
         arrival_radius_m,
         world,
         truth,
@@ -136,6 +178,8 @@ struct WorldState {
     next_lidar: Instant,
     next_engage: Instant,
     next_report: Instant,
+    next_panel: Instant,
+    panels: PanelBoard,
     lidar: LidarWindow,
     colliding: bool,
     timer: JoinHandle<()>,
@@ -144,12 +188,12 @@ struct WorldState {
 impl Actor for WorldActor {
     type Msg = WorldMsg;
     type State = WorldState;
-    type Arguments = Arc<LiveShared>;
+    type Arguments = (Arc<LiveShared>, PanelBoard);
 
     async fn pre_start(
         &self,
         myself: ActorRef<WorldMsg>,
-        shared: Arc<LiveShared>,
+        (shared, panels): Self::Arguments,
     ) -> Result<WorldState, ActorProcessingErr> {
         let period = Duration::from_secs_f64(1.0 / shared.cfg.rate_hz);
         let timer = tokio::spawn(async move {
@@ -162,8 +206,11 @@ impl Actor for WorldActor {
                 }
             }
         });
-        // The victims, as the search UAV's detections would report them.
-        (shared.vehicle_out.senses)(UgvOutput::KnownVictims(shared.world.victims.clone()));
+        // The victims, as the search UAV's detections would report them (unless they must
+        // come from the fleet's own search).
+        if shared.cfg.announce_victims {
+            (shared.vehicle_out.senses)(UgvOutput::KnownVictims(shared.world.victims.clone()));
+        }
         let now = Instant::now();
         let empty = GridGeometry {
             origin: Point2::new(0.0, 0.0),
@@ -177,6 +224,8 @@ impl Actor for WorldActor {
             next_lidar: now,
             next_engage: now,
             next_report: now + REPORT_PERIOD,
+            next_panel: now,
+            panels,
             lidar: LidarWindow::new(empty),
             colliding: false,
             timer,
@@ -213,7 +262,7 @@ impl Actor for WorldActor {
 /// Move the vehicle `dt` under what PACMOD applies, and publish pose and LiDAR.
 fn step(st: &mut WorldState, dt: f64, now: Instant) {
     let s = &st.shared;
-    let (pose, speed, footprint, enabled, driven_m) = {
+    let (pose, speed, footprint, enabled, driven_m, brake) = {
         let mut pacmod = s.pacmod.lock();
         let a = pacmod.actuators();
         let act = Actuation::of_pacmod(&a);
@@ -221,7 +270,7 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         v.step(dt, &act);
         // PACMOD's vehicle speed report comes from the wheels.
         pacmod.script.speed_mps = Some(v.speed_mps);
-        (v.centre_pose(), v.speed_mps, v.footprint(), a.enabled, v.odometer_m)
+        (v.centre_pose(), v.speed_mps, v.footprint(), a.enabled, v.odometer_m, a.brake)
     };
     (s.vehicle_out.senses)(UgvOutput::Pose { pose, speed_mps: speed });
     let (sin, cos) = pose.heading_rad.sin_cos();
@@ -247,18 +296,41 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
             "live world"
         );
     }
+    let mut judged = s.judged.lock().unwrap_or_else(|p| p.into_inner());
     let mut remaining = s.remaining.lock().unwrap_or_else(|p| p.into_inner());
-    let before = remaining.len();
-    remaining.retain(|v| v.distance(pose.position()) > s.arrival_radius_m);
-    if remaining.len() != before {
+    remaining.retain(|v| {
+        let far = v.distance(pose.position()) > s.arrival_radius_m;
+        if !far {
+            judged.reached.push(Reached { x: v.x, y: v.y, driven_m });
+        }
+        far
+    });
+    if judged.reached.last().is_some_and(|r| r.driven_m == driven_m) {
         tracing::info!(driven_m, left = remaining.len(), "live world: the vehicle's centre reached a victim");
     }
     drop(remaining);
     let colliding = s.world.collides(&footprint);
     if colliding && !st.colliding {
+        judged.collisions += 1;
         tracing::warn!(x = pose.x, y = pose.y, "live world: the vehicle touches an obstacle");
     }
     st.colliding = colliding;
+    if now >= st.next_panel {
+        st.next_panel = now + PANEL_PERIOD;
+        let panel = WorldPanel {
+            world: &s.world.name,
+            x: pose.x,
+            y: pose.y,
+            heading_rad: pose.heading_rad,
+            speed_mps: speed,
+            driven_m,
+            enabled,
+            brake,
+            victims: s.world.victims.len(),
+            judged: &judged,
+        };
+        st.panels.publish(PANEL, &panel);
+    }
 }
 
 /// The safety driver's engage: once PACMOD's firmware is known and it stands by.

@@ -202,6 +202,48 @@ pub fn render(world: &World, pic: &Picture<'_>) -> String {
     s
 }
 
+/// A fleet mission as `glide fleet` draws it: the ground vehicle's, the scout's and the
+/// searcher's tracks over the true obstacles, and where the fleet put each victim.
+pub struct FleetPicture<'a> {
+    /// Title line.
+    pub title: String,
+    /// The ground vehicle's path.
+    pub ugv: &'a [Point2],
+    /// The scout's ground track.
+    pub scout: &'a [Point2],
+    /// The goal searcher's ground track (its survey).
+    pub search: &'a [Point2],
+    /// Where the fleet's detections put the victims: drawn as crosses.
+    pub detections: &'a [Point2],
+}
+
+/// Render a fleet mission on `world` as an SVG document.
+pub fn render_fleet(world: &World, pic: &FleetPicture<'_>) -> String {
+    let canvas = Canvas::new(world);
+    let mut s = String::with_capacity(64 * 1024);
+    canvas.open(&mut s, &pic.title);
+    canvas.obstacles(&mut s, world);
+    canvas.track(&mut s, pic.search, "#27ae60", 1.2, "2,3");
+    canvas.track(&mut s, pic.scout, "#2b7bd6", 1.5, "6,4");
+    canvas.track(&mut s, pic.ugv, "#c0392b", 2.5, "none");
+    canvas.markers(&mut s, world.start.position(), &world.victims);
+    for d in pic.detections {
+        canvas.cross(&mut s, *d, "#8e44ad");
+    }
+    canvas.close(
+        &mut s,
+        &[
+            ("#c0392b", "ground vehicle"),
+            ("#2b7bd6", "terrain scout"),
+            ("#27ae60", "goal searcher"),
+            ("#8e44ad", "detections"),
+            ("#333", "true obstacles"),
+        ],
+        140.0,
+    );
+    s
+}
+
 /// `t` with the characters XML reserves in text escaped.
 pub(crate) fn escape(t: &str) -> String {
     t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")

@@ -1,4 +1,4 @@
-//! `glide __isolated-child --child NAME --config FILE` (hidden): host one actor's core for
+//! `glide __isolated-child --child NAME --config FILE [--set KEY=VALUE…]` (hidden): host one actor's core for
 //! the supervisor that started this process (`isolation = "process"`). Not for operators:
 //! the supervisor passes the child's name and service prefix in the environment as well and
 //! restarts the process whenever it ends.
@@ -19,10 +19,13 @@ pub(crate) struct Args {
     /// The vehicle's config file (the supervisor's own).
     #[arg(long)]
     config: PathBuf,
+    /// The supervisor's `--set` settings.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 pub(crate) fn main(args: Args) -> ExitCode {
-    let cfg = match VehicleConfig::load_or_exit(&args.config) {
+    let cfg = match VehicleConfig::load_or_exit(&args.config, &args.set) {
         Ok(c) => c,
         Err(code) => return code,
     };

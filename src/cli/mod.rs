@@ -4,6 +4,8 @@ pub(crate) mod ablation;
 pub(crate) mod check_config;
 pub(crate) mod detect;
 pub(crate) mod figures;
+pub(crate) mod fleet;
+pub(crate) mod hold;
 pub(crate) mod isolated_child;
 pub(crate) mod keygen;
 pub(crate) mod kill;

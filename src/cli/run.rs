@@ -35,10 +35,14 @@ pub(crate) struct Args {
     /// Where the control socket goes (overrides `supervisor.runtime_dir`).
     #[arg(long)]
     runtime_dir: Option<PathBuf>,
+    /// Lay `KEY=VALUE` over the config file (a dotted key path and a TOML value; a bare word
+    /// is a string), validated as if written there; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 pub(crate) fn main(args: Args) -> ExitCode {
-    let cfg = match VehicleConfig::load_or_exit(&args.config) {
+    let cfg = match VehicleConfig::load_or_exit(&args.config, &args.set) {
         Ok(c) => c,
         Err(code) => return code,
     };

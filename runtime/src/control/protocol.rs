@@ -24,6 +24,8 @@ pub enum Request {
     },
     /// Operator reset of a held safe state.
     Reset,
+    /// The operator's hold: engage the safe state now.
+    Hold,
 }
 
 /// Why a request line was rejected.
@@ -65,10 +67,11 @@ pub fn parse_request(line: &[u8]) -> Result<Request, RequestError> {
     match (raw.op.as_str(), raw.path) {
         ("status", None) => Ok(Request::Status),
         ("reset", None) => Ok(Request::Reset),
+        ("hold", None) => Ok(Request::Hold),
         ("kill", Some(path)) if valid_path(&path) => Ok(Request::Kill { path }),
         ("kill", Some(path)) => Err(RequestError::InvalidPath(path.chars().take(64).collect())),
         ("kill", None) => Err(RequestError::Malformed("`kill` needs a `path`".into())),
-        ("status" | "reset", Some(_)) => Err(RequestError::Malformed(format!("`{}` takes no `path`", raw.op))),
+        ("status" | "reset" | "hold", Some(_)) => Err(RequestError::Malformed(format!("`{}` takes no `path`", raw.op))),
         (op, _) => Err(RequestError::Malformed(format!("unknown op `{}`", op.chars().take(32).collect::<String>()))),
     }
 }
@@ -121,6 +124,7 @@ mod tests {
     fn parses_the_three_requests() {
         assert_eq!(parse_request(br#"{"op":"status"}"#), Ok(Request::Status));
         assert_eq!(parse_request(b"{\"op\":\"reset\"}\n"), Ok(Request::Reset));
+        assert_eq!(parse_request(b"{\"op\":\"hold\"}"), Ok(Request::Hold));
         assert_eq!(
             parse_request(br#"{"op":"kill","path":"ugv/nav/planner"}"#),
             Ok(Request::Kill { path: "ugv/nav/planner".into() })

@@ -36,6 +36,10 @@ impl ControlHandler for SupervisionTree {
                     Ok(()) => Response::done(),
                     Err(e) => Response::refused(e.to_string()),
                 },
+                Request::Hold => match self.hold().await {
+                    Ok(()) => Response::done(),
+                    Err(e) => Response::refused(e.to_string()),
+                },
             }
         })
     }

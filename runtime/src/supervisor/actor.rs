@@ -52,6 +52,17 @@ pub enum ShutdownError {
     NotRunning,
 }
 
+/// Why an operator hold was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum HoldError {
+    /// The tree has no safe state to engage.
+    #[error("this tree has no safe state")]
+    NoSafeState,
+    /// The tree is not running.
+    #[error("the tree is not running")]
+    NotRunning,
+}
+
 /// Why an operator reset was refused.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ResetError {
@@ -70,6 +81,8 @@ pub(crate) enum Request {
     },
     Shutdown(RpcReplyPort<Result<(), ShutdownError>>),
     Reset(RpcReplyPort<Result<(), ResetError>>),
+    /// The operator's hold: engage the safe state now.
+    Hold(RpcReplyPort<Result<(), HoldError>>),
     /// Liveness probe (the systemd watchdog): answered from the mailbox, in turn.
     Ping(RpcReplyPort<()>),
 }
@@ -104,6 +117,9 @@ impl std::error::Error for Escalation {}
 struct Holding {
     reset: OperatorReset,
     thread: Option<std::thread::JoinHandle<()>>,
+    /// Engaged by the operator (`glide hold`), not by a failure: the process may stop
+    /// while it holds.
+    by_operator: bool,
 }
 
 pub(crate) struct SupState {
@@ -349,9 +365,30 @@ impl SupState {
             })
             .map_err(|e| tracing::error!(error = %e, "cannot spawn the safe-state thread"))
             .ok();
-        self.holding = Some(Holding { reset, thread });
+        self.holding = Some(Holding { reset, thread, by_operator: false });
         self.tree.set_mode(TreeMode::SafeState);
         self.tree.emit(TreeEvent::SafeStateEngaged { hook: name });
+    }
+
+    /// The operator's hold: the safe state engaged first, then every child stopped, as an
+    /// escalation does; held until a reset, but the process may stop while it holds (the
+    /// operator chose to stop the vehicle, and its own failsafe takes over at exit).
+    async fn hold(&mut self) -> Result<(), HoldError> {
+        if self.holding.is_some() {
+            return Ok(());
+        }
+        let hook = self.safe_state.clone().ok_or(HoldError::NoSafeState)?;
+        tracing::warn!(tree = %self.plan.path, "operator hold");
+        self.tree.registry().close_all();
+        self.engage(hook, &Escalation { child: "operator".into(), cause: "operator hold (`glide hold`)".into() });
+        if let Some(h) = &mut self.holding {
+            h.by_operator = true;
+        }
+        self.stop_all("operator hold").await;
+        for c in &self.plan.children {
+            c.entry.record().state = ChildState::Escalated;
+        }
+        Ok(())
     }
 
     async fn reset(&mut self, myself: &ActorRef<SupervisorMsg>) -> Result<(), ResetError> {
@@ -437,7 +474,7 @@ impl Actor for SupervisorActor {
                 }
             }
             Request::Shutdown(reply) => {
-                if st.holding.is_some() {
+                if st.holding.as_ref().is_some_and(|h| !h.by_operator) {
                     let _ = reply.send(Err(ShutdownError::SafeStateHeld));
                     return Ok(());
                 }
@@ -453,6 +490,10 @@ impl Actor for SupervisorActor {
             }
             Request::Reset(reply) => {
                 let r = st.reset(&myself).await;
+                let _ = reply.send(r);
+            }
+            Request::Hold(reply) => {
+                let r = st.hold().await;
                 let _ = reply.send(r);
             }
             Request::Ping(reply) => {

@@ -117,7 +117,7 @@ mod status;
 mod tree;
 mod wrapper;
 
-pub use actor::{ResetError, ShutdownError, SupervisorMsg};
+pub use actor::{HoldError, ResetError, ShutdownError, SupervisorMsg};
 pub use config::{ChildPolicy, Isolation, SupervisorConfig};
 pub use handle::{CallError, Handle, SendError};
 pub use hardware::{Adapter, Hardware};

@@ -9,8 +9,8 @@ use ractor::{Actor, ActorRef};
 use tokio::sync::broadcast;
 
 use super::actor::{
-    NestedStarter, PlannedChild, Request, ResetError, ShutdownError, SupervisorActor, SupervisorArgs, SupervisorMsg,
-    SupervisorPlan,
+    HoldError, NestedStarter, PlannedChild, Request, ResetError, ShutdownError, SupervisorActor, SupervisorArgs,
+    SupervisorMsg, SupervisorPlan,
 };
 use super::handle::Counters;
 use super::registry::{ChildKind, LookupError, Registry};
@@ -444,8 +444,22 @@ impl SupervisionTree {
         }
     }
 
+    /// The operator's hold (`glide hold`): engage the safe state now (the UGV brakes and
+    /// holds, a UAV holds position) and stop every actor, until `glide reset`. Unlike a
+    /// hold after a failure, it does not keep the process from stopping.
+    pub async fn hold(&self) -> Result<(), HoldError> {
+        let root = self.root().ok_or(HoldError::NotRunning)?;
+        let (tx, rx) = ractor::concurrency::oneshot();
+        root.cast(SupervisorMsg(Request::Hold(tx.into()))).map_err(|_| HoldError::NotRunning)?;
+        match tokio::time::timeout(REQUEST_TIMEOUT, rx).await {
+            Ok(Ok(r)) => r,
+            _ => Err(HoldError::NotRunning),
+        }
+    }
+
     /// Stop every actor in reverse start order (each within its shutdown timeout), then the
-    /// root. Refused while the safe state is held.
+    /// root. Refused while the safe state is held after a failure (not after an operator
+    /// hold).
     pub async fn shutdown(&self) -> Result<(), ShutdownError> {
         let root = self.root().ok_or(ShutdownError::NotRunning)?;
         let (tx, rx) = ractor::concurrency::oneshot();

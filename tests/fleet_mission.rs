@@ -1,0 +1,158 @@
+//! The whole fleet live: `glide fleet --simulate` on the line-barrier scene starts the three
+//! vehicles as their own processes, the searcher's survey finds the victim with the real
+//! detector on its rendered camera, the scout maps ahead of the ground vehicle over the
+//! link, and the ground vehicle drives there; with `--chaos` the same under a killed
+//! detector, a cut link and a killed scout process; `glide fleet stop` mid-mission holds
+//! every vehicle before it stops them. One fleet at a time (each is three vehicle processes
+//! on this host's cores).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+mod support;
+use support::root;
+
+/// Liveness deadline of one fleet run: generous, never a speed assertion (the mission takes
+/// about two minutes on a quiet 2-core machine).
+const DEADLINE: Duration = Duration::from_secs(900);
+
+/// One fleet at a time.
+static ONE_FLEET: Mutex<()> = Mutex::new(());
+
+fn fleet(out: &Path, extra: &[&str]) -> Child {
+    assert!(root().join("models/squares-640.onnx").is_file(), "run scripts/setup");
+    Command::new(env!("CARGO_BIN_EXE_glide"))
+        .current_dir(root())
+        .args(["fleet", "--simulate", "--world", "config/worlds/linear-barrier.toml", "--timeout-s", "600"])
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .stdout(Stdio::from(std::fs::File::create(out.with_extension("out")).unwrap()))
+        .stderr(Stdio::from(std::fs::File::create(out.with_extension("err")).unwrap()))
+        .spawn()
+        .unwrap()
+}
+
+/// Wait for the launcher; on the deadline, kill it and fail with its output.
+fn finish(mut child: Child, out: &Path) -> (ExitStatus, Value) {
+    let end = Instant::now() + DEADLINE;
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if Instant::now() > end {
+            let _ = child.kill();
+            panic!("the fleet did not finish within {DEADLINE:?}\n{}", output(out));
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let summary = std::fs::read_to_string(out.join("summary.json"))
+        .unwrap_or_else(|e| panic!("no summary ({e}); exit {status}\n{}", output(out)));
+    (status, serde_json::from_str(&summary).unwrap())
+}
+
+fn output(out: &Path) -> String {
+    let read = |p: PathBuf| std::fs::read_to_string(&p).unwrap_or_default();
+    let tail =
+        |s: String| s.lines().rev().take(40).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n");
+    format!(
+        "stdout:\n{}\nstderr:\n{}\nugv.log:\n{}",
+        read(out.with_extension("out")),
+        tail(read(out.with_extension("err"))),
+        tail(read(out.join("ugv.log")))
+    )
+}
+
+/// Every vehicle held before its process stopped, and each stopped cleanly.
+fn assert_held_and_stopped(s: &Value, out: &Path) {
+    for v in ["ugv", "uav-search", "uav-scout"] {
+        let how = s["held"][v].as_str().unwrap_or_default();
+        assert!(how.starts_with("safe_state"), "{v} held as `{how}`\n{}", output(out));
+        if v != "ugv" {
+            assert!(how.ends_with("PX4 Loiter"), "{v}'s PX4 holds: `{how}`");
+        }
+    }
+    let text = std::fs::read_to_string(out.with_extension("out")).unwrap();
+    for v in ["ugv", "uav-search", "uav-scout"] {
+        let line = text.lines().find(|l| l.trim_start().starts_with(&format!("{v}: restarts")));
+        assert!(line.is_some_and(|l| l.ends_with("stopped: exit status 0")), "{v} stopped cleanly: {text}");
+    }
+}
+
+#[test]
+fn the_fleet_finds_the_victim_and_drives_there_without_touching_an_obstacle() {
+    let _one = ONE_FLEET.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let (status, s) = finish(fleet(&out, &[]), &out);
+    eprintln!("{}", std::fs::read_to_string(out.with_extension("out")).unwrap_or_default());
+    assert!(status.success(), "{s}\n{}", output(&out));
+    assert_eq!(s["verdict"], "succeeded", "{s}");
+    assert_eq!(s["collisions"], 0, "{s}");
+    let error = s["max_detection_error_m"].as_f64().unwrap();
+    assert!(error < 1.0, "the victim georeferenced {error:.2} m from the truth: {s}");
+    assert!(s["victims_sent"].as_u64().unwrap() >= 1, "{s}");
+    assert_eq!(s["victims_sent"], s["victims_received"], "every detection reached the ground vehicle once: {s}");
+    assert!(s["obstacles_received"].as_u64().unwrap() > 0, "the scout's reports reached the map: {s}");
+    assert_eq!(s["obstacles_sent"], s["obstacles_received"], "{s}");
+    assert!(s["resources"]["uav-search"]["cpu_s"].as_f64().unwrap() > 0.0, "{s}");
+    assert_held_and_stopped(&s, &out);
+    assert!(out.join("fleet.png").is_file() && out.join("fleet.svg").is_file());
+}
+
+#[test]
+fn with_faults_injected_the_fleet_still_reaches_the_victim_and_loses_nothing() {
+    let _one = ONE_FLEET.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let (status, s) = finish(fleet(&out, &["--chaos"]), &out);
+    eprintln!("{}", std::fs::read_to_string(out.with_extension("out")).unwrap_or_default());
+    assert!(status.success(), "{s}\n{}", output(&out));
+    assert_eq!(s["verdict"], "succeeded", "{s}");
+    assert_eq!(s["collisions"], 0, "{s}");
+    let faults: Vec<&str> = s["faults"].as_array().unwrap().iter().filter_map(|f| f["what"].as_str()).collect();
+    assert_eq!(faults.len(), 3, "every fault was injected: {faults:?}");
+    assert!(s["restarts"]["uav-scout"].as_u64().unwrap() >= 1, "the launcher restarted the scout: {s}");
+    assert!(s["max_detection_error_m"].as_f64().unwrap() < 1.0, "{s}");
+    assert_eq!(s["victims_sent"], s["victims_received"], "no detection lost or duplicated: {s}");
+    // A killed scout's last reports may be lost with its process (sent, never committed);
+    // none reaches the ground vehicle twice.
+    assert!(s["obstacles_received"].as_u64().unwrap() <= s["obstacles_sent"].as_u64().unwrap(), "{s}");
+    assert_held_and_stopped(&s, &out);
+}
+
+#[test]
+fn fleet_stop_mid_mission_holds_every_vehicle_and_stops_them() {
+    let _one = ONE_FLEET.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let child = fleet(&out, &[]);
+    // Wait until the ground vehicle has a plan (it is driving to the victim).
+    let socket = out.join("rt/glide.ugv.sock");
+    let end = Instant::now() + DEADLINE;
+    loop {
+        let st = Command::new(env!("CARGO_BIN_EXE_glide"))
+            .args(["status", "--json", "--socket"])
+            .arg(&socket)
+            .output()
+            .unwrap();
+        let plans =
+            serde_json::from_slice::<Value>(&st.stdout).ok().and_then(|s| s["panels"]["mission"]["plans"].as_u64());
+        if plans.is_some_and(|p| p > 0) {
+            break;
+        }
+        assert!(Instant::now() < end, "the ground vehicle never planned\n{}", output(&out));
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let stop = Command::new(env!("CARGO_BIN_EXE_glide")).args(["fleet", "stop", "--out"]).arg(&out).output().unwrap();
+    assert!(stop.status.success(), "{}", String::from_utf8_lossy(&stop.stderr));
+    let (status, s) = finish(child, &out);
+    assert!(!status.success(), "a stopped mission is not a success");
+    assert_eq!(s["verdict"], "stopped", "{s}");
+    assert_held_and_stopped(&s, &out);
+    assert!(!out.join("fleet.pid").exists(), "the launcher removed its pid file");
+}
