@@ -63,6 +63,8 @@ enum Command {
     Hold(cli::hold::Args),
     /// Run one lock-step simulated mission, print its summary and write its picture.
     Sim(cli::sim::Args),
+    /// Feed a flight recording's core inputs through the cores again and check every output.
+    Replay(cli::replay::Args),
     /// Reproduce the paper's Table I on generated worlds (or Table II on its hardware
     /// scenes), over all cores; write the table, its chart and a trajectories picture.
     Ablation(cli::ablation::Args),
@@ -110,6 +112,7 @@ fn main() -> ExitCode {
         Command::Reset(args) => cli::reset::main(args),
         Command::Hold(args) => cli::hold::main(args),
         Command::Sim(args) => cli::sim::main(args),
+        Command::Replay(args) => cli::replay::main(args),
         Command::Ablation(args) => cli::ablation::main(args),
         Command::Detect(args) => cli::detect::main(args),
         Command::Fleet(args) => cli::fleet::main(args),

@@ -104,8 +104,15 @@ pub(crate) fn children(
         let system_id = cfg.autopilot.target_system_id.max(1);
         let tap = cfg.live.camera.then(glide_sim_live::airframe_tap);
         let (connection, live) = (cfg.autopilot.connection.clone(), &cfg.live);
-        let px4 =
-            glide_sim_live::px4_child(connection, cfg.fleet.datum, live.start, live.airborne_m, system_id, tap.clone());
+        let gnss = glide_autopilot::sim::GnssNoise::default();
+        let px4 = glide_sim_live::px4_child(
+            connection,
+            cfg.fleet.datum,
+            (live.start, live.airborne_m),
+            system_id,
+            gnss,
+            tap.clone(),
+        );
         children.push(px4);
         if let Some(tap) = tap {
             children.push(rendered_camera_child(cfg, tap)?);

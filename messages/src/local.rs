@@ -88,7 +88,7 @@ pub struct MapChange {
 
 /// A published planning window: where it lies, its cells and what changed. Mapping emits
 /// it; the planner, recovery and the grid service read it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GridUpdate {
     /// Where the window lies.
     pub geometry: GridGeometry,

@@ -9,7 +9,7 @@ use std::net::{Ipv4Addr, SocketAddr};
 use std::time::{Duration, Instant};
 
 use glide_autopilot::clock::monotonic_us;
-use glide_autopilot::sim::{SimPose, SimPx4, SimPx4Config};
+use glide_autopilot::sim::{GnssNoise, SimPose, SimPx4, SimPx4Config};
 use glide_runtime::supervisor::{ChildSpec, PanelBoard, RestartType, StartError};
 use glide_sim::camera::TruePose;
 use glide_sim::scout::{ScoutLimits, ScoutModel};
@@ -56,21 +56,21 @@ fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
 
 /// The simulated PX4 child for the autopilot's `connection` (`udpin:HOST:PORT`), on the
 /// fleet's `datum`, at `start` (`[live] start`: x, y, heading in degrees), `airborne_m` above
-/// the ground (`[live] airborne_m`). With
-/// a `tap`, the airframe's true pose is written there at every step (for the rendered
-/// camera).
+/// the ground (`[live] airborne_m`), its receiver erring by `gnss`. With a `tap`, the
+/// airframe's true pose is written there at every step (for the rendered camera).
 pub fn px4_child(
     connection: String,
     datum: glide_runtime::config::Datum,
-    start: [f64; 3],
-    airborne_m: f64,
+    (start, airborne_m): ([f64; 3], f64),
     system_id: u8,
+    gnss: GnssNoise,
     tap: Option<AirframeTap>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         let bridge = bridge_addr(&connection).map_err(StartError::Factory)?;
         let at = [start[0], start[1], airborne_m];
-        Ok((Px4SimActor, (bridge, datum, at, system_id, tap.clone(), ctx.panels().clone())))
+        let cfg = SimPx4Config { datum, system_id, gnss, ..SimPx4Config::default() };
+        Ok((Px4SimActor, (bridge, cfg, at, tap.clone(), ctx.panels().clone())))
     })
 }
 
@@ -79,17 +79,17 @@ struct Px4SimActor;
 impl Actor for Px4SimActor {
     type Msg = String;
     type State = JoinHandle<()>;
-    type Arguments = (SocketAddr, glide_runtime::config::Datum, [f64; 3], u8, Option<AirframeTap>, PanelBoard);
+    type Arguments = (SocketAddr, SimPx4Config, [f64; 3], Option<AirframeTap>, PanelBoard);
 
     async fn pre_start(
         &self,
         myself: ActorRef<String>,
-        (bridge, datum, start, system_id, tap, panels): Self::Arguments,
+        (bridge, cfg, start, tap, panels): Self::Arguments,
     ) -> Result<JoinHandle<()>, ActorProcessingErr> {
         let socket = UdpSocket::bind((Ipv4Addr::LOCALHOST, 0)).await?;
         socket.connect(bridge).await?;
         let origin = Vector3::new(start[0], start[1], 0.0);
-        let cfg = SimPx4Config { datum, local_origin_enu_m: origin, system_id, ..SimPx4Config::default() };
+        let cfg = SimPx4Config { local_origin_enu_m: origin, ..cfg };
         let px4 = SimPx4::new(cfg, None);
         let model = ScoutModel::new(ScoutLimits::default(), start);
         Ok(tokio::spawn(async move {

@@ -30,6 +30,8 @@ pub mod hardware;
 pub mod mission;
 pub mod paper;
 mod pool;
+pub mod record;
+pub mod replay;
 pub mod scout;
 pub mod scout_stack;
 pub mod sensors;

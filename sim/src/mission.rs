@@ -13,14 +13,13 @@
 //! no wall clock, no unseeded randomness, no iteration over hash maps that matters.
 
 use glide_emergency_brake::ObstaclePoints;
-use glide_mapping::evidence::Source;
 use glide_mapping::{LidarWindow, Mapper};
 use glide_messages::geometry::{Point2, Pose2};
 use glide_messages::grid::{CellState, GridGeometry};
 use glide_messages::local::PlanStatus;
 use glide_params::UgvParams;
 use glide_roles::lockstep::LockStep;
-use glide_roles::ugv::{Delivery, UgvFlow, UgvOutput};
+use glide_roles::ugv::{Delivery, UgvOutput};
 use glide_scout_tasking::node::ScoutTaskingMsg;
 use glide_tracking::node::TrackingMsg;
 use rand::{Rng, SeedableRng};
@@ -33,6 +32,7 @@ use crate::boundaries::{drivable_within, truly_unreachable};
 use crate::drive::DriveChain;
 use crate::fleet_link::{FleetHub, FleetLink, Inbox};
 use crate::geometry::Aabb;
+use crate::record::{FlowSetup, FlowTap, MapPrior, TappedFlow};
 use crate::scout_stack::ScoutStack;
 use crate::sensors::lidar_window;
 use crate::time_use::TimeUse;
@@ -228,7 +228,54 @@ pub fn run_mission(
     cfg: &SimConfig,
     opts: RunOptions,
 ) -> (MissionResult, MissionTrace) {
-    Mission::new(world, truth, cfg, opts).run()
+    Mission::new(world, truth, cfg, opts, None).run()
+}
+
+/// [`run_mission`], showing the UGV's flow to `tap` ([`crate::record`]).
+pub fn run_mission_tapped(
+    world: &World,
+    truth: &TruthGrid,
+    cfg: &SimConfig,
+    opts: RunOptions,
+    tap: Box<dyn FlowTap>,
+) -> (MissionResult, MissionTrace) {
+    Mission::new(world, truth, cfg, opts, Some(tap)).run()
+}
+
+/// What the UGV's flow of a trial of `world` under `cfg` is built from: the vehicle file's
+/// cores with the trial's λ (and, for *Local*, the LiDAR's window as the planning window),
+/// the scout under *GLIDE*, the world's area, and under *GT* the whole world in the map.
+pub fn flow_setup(world: &World, cfg: &SimConfig) -> FlowSetup {
+    let file = &cfg.ugv;
+    // Local is the paper's "only onboard LiDAR": the LiDAR senses its window, what it
+    // has seen stays in the map, and the planner plans on the whole window with the
+    // unknown as free, as for GLIDE.
+    let mut cores = file.cores.clone();
+    cores.planner.lambda = cfg.lambda;
+    if cfg.setting == Setting::LocalWindow {
+        // The planning window is the LiDAR's own.
+        let cells = (cfg.lidar_window_m / cores.mapping.resolution_m).round().max(1.0) as u32;
+        cores.mapping.window_width_cells = cells;
+        cores.mapping.window_height_cells = cells;
+    }
+    let mut prior = MapPrior::default();
+    if cfg.setting == Setting::Gt {
+        let [w, h] = world.bounds_m;
+        prior.free.push(Aabb { min: Point2::new(0.0, 0.0), max: Point2::new(w, h) }.corners().to_vec());
+        for (i, ring) in world.obstacles.iter().enumerate() {
+            if !cfg.unmapped_obstacles.contains(&i) {
+                prior.obstacles.push(ring.clone());
+            }
+        }
+    }
+    FlowSetup {
+        cores,
+        me: file.ugv_id(),
+        boot_epoch: 1,
+        scout: file.scout_id().filter(|_| cfg.setting == Setting::Glide),
+        area: Some(world.area.vertices().to_vec()),
+        prior,
+    }
 }
 
 /// The senders outside the flow, ranked after its nodes (the executor's canonical order).
@@ -256,7 +303,7 @@ struct Mission<'w> {
     _hub: FleetHub,
     ugv_link: FleetLink,
     inbox: Inbox,
-    exec: LockStep<UgvFlow>,
+    exec: LockStep<TappedFlow>,
     drive: DriveChain,
     scout: Option<ScoutStack>,
     lidar: LidarWindow,
@@ -268,7 +315,13 @@ struct Mission<'w> {
 }
 
 impl<'w> Mission<'w> {
-    fn new(world: &'w World, truth: &'w TruthGrid, cfg: &SimConfig, opts: RunOptions) -> Self {
+    fn new(
+        world: &'w World,
+        truth: &'w TruthGrid,
+        cfg: &SimConfig,
+        opts: RunOptions,
+        tap: Option<Box<dyn FlowTap>>,
+    ) -> Self {
         let file = &cfg.ugv;
         let ugv = file.cores.ugv.clone();
         let me = file.ugv_id();
@@ -279,34 +332,10 @@ impl<'w> Mission<'w> {
         let hub = FleetHub::new();
         let ugv_link = hub.endpoint(me);
         let inbox = ugv_link.subscribe();
-        // Local is the paper's "only onboard LiDAR": the LiDAR senses its window, what it
-        // has seen stays in the map, and the planner plans on the whole window with the
-        // unknown as free, as for GLIDE.
-        let mut cores = file.cores.clone();
-        cores.planner.lambda = cfg.lambda;
-        if cfg.setting == Setting::LocalWindow {
-            // The planning window is the LiDAR's own.
-            let cells = (cfg.lidar_window_m / cores.mapping.resolution_m).round().max(1.0) as u32;
-            cores.mapping.window_width_cells = cells;
-            cores.mapping.window_height_cells = cells;
-        }
-        let scout_id = file.scout_id().filter(|_| cfg.setting == Setting::Glide);
-        let mut flow = UgvFlow::new(&cores, me, 1, scout_id, Some(world.area.clone()));
-        if cfg.setting == Setting::Gt {
-            let [w, h] = world.bounds_m;
-            let map = flow.mapping.mapper_mut().map_mut();
-            let _ = map.add_free_polygon(
-                &Aabb { min: Point2::new(0.0, 0.0), max: Point2::new(w, h) }.corners(),
-                Source::Aerial,
-            );
-            for (i, ring) in world.obstacles.iter().enumerate() {
-                if !cfg.unmapped_obstacles.contains(&i) {
-                    let _ = map.add_obstacle_polygon(ring, Source::Aerial);
-                }
-            }
-        }
-        let scout = scout_id.map(|id| ScoutStack::new(cfg, id, world, start.position(), &hub, &mut rng));
-        let mut exec = LockStep::new(flow);
+        let setup = flow_setup(world, cfg);
+        let flow = setup.build().expect("a loaded world's area is a valid area");
+        let scout = setup.scout.map(|id| ScoutStack::new(cfg, id, world, start.position(), &hub, &mut rng));
+        let mut exec = LockStep::new(TappedFlow::new(flow, tap));
         if let Some(seed) = cfg.permute_seed {
             exec = exec.permute(seed);
         }
@@ -436,6 +465,7 @@ impl<'w> Mission<'w> {
         loop {
             let now_us = next.earliest();
             self.exec.advance(now_us);
+            self.exec.flow_mut().at(now_us);
             if now_us == next.scout {
                 self.scout_step(now_us);
                 next.scout += self.step_us;

@@ -57,6 +57,10 @@ struct RunArgs {
     /// The goal searcher's survey altitude, metres.
     #[arg(long, default_value_t = 25.0)]
     search_altitude_m: f64,
+    /// The simulated UAVs' GNSS error (horizontal, 1σ per axis, metres; a slowly wandering
+    /// error, as a single-band receiver's; 0: exact, as RTK fixed).
+    #[arg(long, default_value_t = 0.3)]
+    gnss_sigma_m: f64,
 }
 
 pub(crate) fn main(args: Args) -> ExitCode {
@@ -87,6 +91,7 @@ fn run(args: RunArgs) -> ExitCode {
         scout_altitude_m: 15.0,
         camera: (640, 360, 10.0),
         search_inset_m: 5.0,
+        gnss_sigma_m: args.gnss_sigma_m,
     };
     let runtime = match tokio::runtime::Builder::new_multi_thread().enable_all().thread_name("glide-fleet").build() {
         Ok(r) => r,

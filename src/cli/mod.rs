@@ -9,6 +9,7 @@ pub(crate) mod hold;
 pub(crate) mod isolated_child;
 pub(crate) mod keygen;
 pub(crate) mod kill;
+pub(crate) mod replay;
 pub(crate) mod reset;
 pub(crate) mod run;
 pub(crate) mod sim;

@@ -1,10 +1,12 @@
 //! `glide sim`: one lock-step GLIDE mission on a world file, its summary, and its picture.
 
+pub(crate) mod mcap;
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use glide_runtime::config::ConfigError;
-use glide_sim::mission::{run_mission, RunOptions};
+use glide_sim::mission::{flow_setup, run_mission, run_mission_tapped, RunOptions};
 use glide_sim::svg::{render, Picture};
 use glide_sim::{PerceptionMode, Setting, SimConfig, TruthGrid, World};
 
@@ -44,6 +46,10 @@ pub(crate) struct Args {
     /// Write every drive-by-wire frame as a `candump -L` log, stamped in simulated time.
     #[arg(long)]
     can_log: Option<PathBuf>,
+    /// Write the flight recording (MCAP: every core's inputs and outputs for `glide
+    /// replay`, and views for Foxglove), stamped in simulated time from 2025-01-01T00:00:00Z.
+    #[arg(long)]
+    mcap: Option<PathBuf>,
 }
 
 /// Load the simulation config and the vehicle file it names: `path`, else config/sim.toml
@@ -89,10 +95,29 @@ pub(crate) fn main(args: Args) -> ExitCode {
         }
     };
     let truth = TruthGrid::new(&world, 0.5);
+    let recording = match &args.mcap {
+        Some(path) => match start_recording(path, &world, &cfg) {
+            Ok(tap) => Some(tap),
+            Err(e) => {
+                eprintln!("error: cannot record {}: {e}", path.display());
+                return ExitCode::FAILURE;
+            }
+        },
+        None => None,
+    };
     let started = std::time::Instant::now();
-    let (result, trace) =
-        run_mission(&world, &truth, &cfg, RunOptions { trace: true, can_log: args.can_log.is_some() });
+    let opts = RunOptions { trace: true, can_log: args.can_log.is_some() };
+    let (result, trace) = match &recording {
+        Some(tap) => run_mission_tapped(&world, &truth, &cfg, opts, Box::new(tap.clone())),
+        None => run_mission(&world, &truth, &cfg, opts),
+    };
     let wall = started.elapsed();
+    if let (Some(tap), Some(path)) = (&recording, &args.mcap) {
+        if let Err(e) = tap.finish() {
+            eprintln!("error: cannot record {}: {e}", path.display());
+            return ExitCode::FAILURE;
+        }
+    }
     if let Some(path) = &args.can_log {
         if let Err(e) = write_file(path, trace.can_log.as_deref().unwrap_or_default()) {
             eprintln!("error: cannot write the CAN log {}: {e}", path.display());
@@ -196,12 +221,26 @@ pub(crate) fn main(args: Args) -> ExitCode {
         if let Some(p) = &args.can_log {
             println!("  CAN log          {}", p.display());
         }
+        if let (Some(tap), Some(p)) = (&recording, &args.mcap) {
+            let (messages, bytes) = tap.written();
+            println!("  recording        {}: {messages} messages, {bytes} bytes before compression", p.display());
+        }
     }
     if result.success {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     }
+}
+
+/// The flight recording of a trial of `world` under `cfg` at `path`: the flow's setup, the
+/// vehicle file's text and the simulated PX4's datum in its metadata.
+fn start_recording(path: &Path, world: &World, cfg: &SimConfig) -> Result<mcap::McapTap, String> {
+    let setup = flow_setup(world, cfg);
+    let config_text = std::fs::read_to_string(&cfg.vehicle).unwrap_or_else(|_| format!("{:#?}", cfg.ugv));
+    let datum = glide_runtime::config::Datum::default();
+    let datum = (datum.latitude_deg, datum.longitude_deg, datum.altitude_m);
+    mcap::McapTap::create(path, &setup, &config_text, datum).map_err(|e| e.to_string())
 }
 
 /// Write `bytes` to `path`, creating its directory.

@@ -89,7 +89,8 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
         plans.iter().map(|p| VehicleConfig::load_with(&p.config, &p.settings)).collect::<Result<_, _>>()?;
 
     // The UAVs' hardware first, as the aircraft are powered before their companions boot.
-    let twins = vec![twins::build(&plans[1], &configs[1])?, twins::build(&plans[2], &configs[2])?];
+    let gnss = opts.gnss_sigma_m;
+    let twins = vec![twins::build(&plans[1], &configs[1], gnss)?, twins::build(&plans[2], &configs[2], gnss)?];
     for t in &twins {
         t.tree.start().await.map_err(|e| FleetError::Start(format!("{}: {e}", t.name)))?;
     }

@@ -26,6 +26,8 @@ pub(crate) struct FleetOptions {
     pub(crate) camera: (u32, u32, f64),
     /// The survey's geofence stays this far inside the world's bounds, metres.
     pub(crate) search_inset_m: f64,
+    /// The simulated UAVs' GNSS error, horizontal 1σ per axis, metres.
+    pub(crate) gnss_sigma_m: f64,
 }
 
 /// Loopback ports of one run.
@@ -202,6 +204,7 @@ mod tests {
             scout_altitude_m: 15.0,
             camera: (640, 360, 10.0),
             search_inset_m: 5.0,
+            gnss_sigma_m: 0.3,
         }
     }
 

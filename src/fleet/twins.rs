@@ -7,6 +7,7 @@
 
 use std::sync::Arc;
 
+use glide_autopilot::sim::GnssNoise;
 use glide_runtime::supervisor::{Hardware, OperatorReset, SafeState, SupervisionTree, SupervisorSpec, TreeError};
 use glide_sim::camera::TruePose;
 use glide_sim_live::AirframeTap;
@@ -56,16 +57,24 @@ impl SafeState for NoSafeState {
 }
 
 /// The twin of the UAV `plan` describes, configured by `cfg` (its config with the run's
-/// settings), hovering at its altitude over its start.
-pub(crate) fn build(plan: &VehiclePlan, cfg: &VehicleConfig) -> Result<Twin, TwinError> {
+/// settings), hovering at its altitude over its start, its GNSS erring by `gnss_sigma_m`
+/// (horizontal, 1σ per axis).
+pub(crate) fn build(plan: &VehiclePlan, cfg: &VehicleConfig, gnss_sigma_m: f64) -> Result<Twin, TwinError> {
     let tap = glide_sim_live::airframe_tap();
     let system_id = cfg.autopilot.target_system_id.max(1);
+    // Each receiver errs on its own (seeded by the vehicle), vertically half again as much.
+    let gnss = GnssNoise {
+        sigma_m: gnss_sigma_m,
+        vertical_sigma_m: 1.5 * gnss_sigma_m,
+        seed: u64::from(system_id),
+        ..GnssNoise::default()
+    };
     let px4 = glide_sim_live::px4_child(
         cfg.autopilot.connection.clone(),
         cfg.fleet.datum,
-        plan.start,
-        plan.altitude_m,
+        (plan.start, plan.altitude_m),
         system_id,
+        gnss,
         Some(tap.clone()),
     );
     let camera =

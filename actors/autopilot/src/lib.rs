@@ -27,6 +27,7 @@ pub mod offboard;
 pub mod series;
 pub mod signing;
 pub mod sim;
+mod sim_gnss;
 mod sim_mission;
 #[cfg(feature = "shell")]
 pub mod supervision;

@@ -27,6 +27,8 @@ use crate::codec::{self, Signer};
 use crate::frames;
 use crate::geodesy::FleetDatum;
 use crate::mission::controller::{PX4_AUTO_SUB_MODE_MISSION, PX4_MAIN_MODE_AUTO};
+use crate::sim_gnss::GnssError;
+pub use crate::sim_gnss::GnssNoise;
 use crate::sim_mission::SimMission;
 
 /// PX4's main mode POSCTL.
@@ -94,6 +96,8 @@ pub struct SimPx4Config {
     /// A mission item counts as reached this close when it does not say, metres (PX4's
     /// NAV_ACC_RAD).
     pub acceptance_radius_m: f64,
+    /// The GNSS receiver's error in the reported global position (zero: exact, RTK fixed).
+    pub gnss: GnssNoise,
 }
 
 impl Default for SimPx4Config {
@@ -107,6 +111,7 @@ impl Default for SimPx4Config {
             com_obl_rc_act: Some(0),
             mission_capacity: 500,
             acceptance_radius_m: 2.0,
+            gnss: GnssNoise::default(),
         }
     }
 }
@@ -125,6 +130,7 @@ pub struct SimPx4 {
     setpoint_ned_m: Option<Vector3<f64>>,
     setpoints_received: u64,
     sequence: u8,
+    gnss: GnssError,
 }
 
 impl SimPx4 {
@@ -137,6 +143,7 @@ impl SimPx4 {
             height_above_ground_m: 0.0,
         };
         let datum = FleetDatum::new(&cfg.datum);
+        let gnss = GnssError::new(cfg.gnss);
         Self {
             datum,
             mission: SimMission::new(cfg.mission_capacity, cfg.acceptance_radius_m, datum, cfg.local_origin_enu_m),
@@ -149,6 +156,7 @@ impl SimPx4 {
             setpoint_ned_m: None,
             setpoints_received: 0,
             sequence: 0,
+            gnss,
         }
     }
 
@@ -302,11 +310,14 @@ impl SimPx4 {
     pub fn telemetry(&mut self, now_us: u64) -> Vec<Vec<u8>> {
         let boot_ms = (self.px4_us(now_us) / 1000) as u32;
         let p = self.pose;
-        let (lat, lon, alt) = self.datum.to_geodetic(p.position_enu_m);
+        // The receiver's error moves the global position only (the local one is the EKF's,
+        // relative to where it took off).
+        let (lat, lon, alt) = self.datum.to_geodetic(p.position_enu_m + self.gnss.at(now_us));
         let (olat, olon, oalt) = self.datum.to_geodetic(self.cfg.local_origin_enu_m);
         let v_ned = frames::enu_to_ned(p.velocity_enu_mps);
         let local_ned = frames::enu_to_ned(p.position_enu_m - self.cfg.local_origin_enu_m);
         let q = frames::attitude_ned_frd(&p.attitude);
+        let exact = self.cfg.gnss.sigma_m <= 0.0 && self.cfg.gnss.vertical_sigma_m <= 0.0;
         let mut base_mode = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED;
         if self.armed {
             base_mode |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
@@ -360,17 +371,17 @@ impl SimPx4 {
                 orientation: MavSensorOrientation::MAV_SENSOR_ROTATION_PITCH_270,
                 covariance: 0,
             }),
-            // A simulated receiver with an RTK fixed solution (the simulated position is exact).
+            // A simulated receiver: RTK fixed when exact, else a 3D fix with its error as EPH.
             MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
                 time_usec: u64::from(boot_ms) * 1000,
                 lat: (lat * 1e7).round() as i32,
                 lon: (lon * 1e7).round() as i32,
                 alt: (alt * 1e3).round() as i32,
-                eph: 70,
-                epv: 120,
+                eph: if exact { 70 } else { (self.cfg.gnss.sigma_m * 100.0).clamp(70.0, 9999.0) as u16 },
+                epv: if exact { 120 } else { (self.cfg.gnss.vertical_sigma_m * 100.0).clamp(120.0, 9999.0) as u16 },
                 vel: u16::MAX,
                 cog: u16::MAX,
-                fix_type: GpsFixType::GPS_FIX_TYPE_RTK_FIXED,
+                fix_type: if exact { GpsFixType::GPS_FIX_TYPE_RTK_FIXED } else { GpsFixType::GPS_FIX_TYPE_3D_FIX },
                 satellites_visible: 18,
             }),
             MavMessage::GPS_GLOBAL_ORIGIN(GPS_GLOBAL_ORIGIN_DATA {

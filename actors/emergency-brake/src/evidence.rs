@@ -17,7 +17,7 @@ pub const MAX_EXTENT_M: f64 = 2.0;
 pub const MAX_POINTS: usize = 500_000;
 
 /// One LiDAR observation of the obstacles around the vehicle.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ObstaclePoints {
     /// When the observation was made, microseconds of the vehicle's monotonic clock; `None`:
     /// the instant it reaches the core (a source that keeps no time, such as the simulated

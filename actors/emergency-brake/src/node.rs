@@ -19,7 +19,7 @@ use crate::sweep::Footprint;
 pub const EMERGENCY_BRAKE: f64 = 1.0;
 
 /// What the node (and its actor) accepts.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum EmergencyBrakeMsg {
     /// The LiDAR's latest observation (replaces the one before).
     Obstacles(ObstaclePoints),

@@ -13,7 +13,7 @@ const MAX_CELLS: usize = 1_000_000;
 /// [`CellState::Free`] where beams passed through, [`CellState::Unknown`] where nothing
 /// was seen (occluded or out of range). The simulator's *Local* setting is a 10 x 10 m
 /// window (20 x 20 cells at 0.5 m); a real driver rasterises its point cloud into one.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LidarWindow {
     /// Where the window lies.
     pub geometry: GridGeometry,

@@ -17,7 +17,7 @@ use glide_params::UgvParams;
 use crate::{LidarWindow, MapInputError, Mapper, MappingConfig};
 
 /// What the mapping node (and the actor around it) accepts.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum MappingMsg {
     /// A scout's obstacle report.
     Obstacle(ObstacleReport),

@@ -19,7 +19,7 @@ use crate::core::Ordering;
 use crate::solve::VisitOrder;
 
 /// A changed order with the victims it indexes into.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OrderUpdate {
     /// The victims still to reach.
     pub victims: Vec<Point2>,
@@ -40,7 +40,7 @@ impl OrderUpdate {
 }
 
 /// What the ordering node (and the actor around it) accepts.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum OrderingMsg {
     /// A new planning window.
     Map {

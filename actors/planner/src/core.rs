@@ -12,7 +12,7 @@ use glide_params::UgvParams;
 use crate::{Planner, PlannerConfig, ReplanReason, ReplanRule};
 
 /// One input of the planner.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum PlannerInput {
     /// A new planning window from mapping.
     Map(GridUpdate),

@@ -4,7 +4,7 @@ use glide_messages::grid::GridGeometry;
 use glide_messages::{Point2, Pose2};
 
 /// An oriented rectangle in ENU, corners counter-clockwise.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BlockingArea {
     /// Corners, metres.
     pub corners: [Point2; 4],

@@ -14,7 +14,7 @@ use crate::config::RecoveryConfig;
 use crate::watchdog::{RecoveryStep, RecoveryWatchdog};
 
 /// What the recovery node (and its actor) accepts.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum RecoveryMsg {
     /// The vehicle's pose.
     Pose(Pose2),

@@ -31,7 +31,7 @@ pub enum RecoveryPhase {
 
 /// What one step asks for. While `command` is `Some`, it replaces the tracking
 /// controller's command (recovery owns the vehicle).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RecoveryStep {
     /// A `RecoveryRequest` for the fleet: once per immobilisation or no-path episode.
     pub request: Option<WireMessage>,

@@ -12,7 +12,7 @@ use crate::config::ScoutTaskingConfig;
 use crate::tasker::{extension_target, ScoutInputs, ScoutTasker};
 
 /// What the scout-tasking node (and its actor) accepts.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum ScoutTaskingMsg {
     /// The planner's latest plan.
     Plan(Plan),

@@ -10,7 +10,7 @@ use crate::speed::SpeedShaper;
 use crate::steering::SteeringLimiter;
 
 /// The vehicle reached the victim a plan led to: the order moves on.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Arrival {
     /// The plan that was followed.
     pub plan_seq: u64,

@@ -13,7 +13,7 @@ use crate::config::TrackingConfig;
 use crate::controller::{Arrival, TrackingController};
 
 /// What the tracking node (and its actor) accepts.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum TrackingMsg {
     /// The planner's latest plan.
     Plan(Plan),

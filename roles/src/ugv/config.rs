@@ -8,11 +8,11 @@ use glide_planner::PlannerConfig;
 use glide_recovery::RecoveryConfig;
 use glide_scout_tasking::ScoutTaskingConfig;
 use glide_tracking::TrackingConfig;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The cores' settings of a ground vehicle, as `config/ugv.toml` holds them (sections of the
 /// same names; missing ones take their defaults).
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default)]
 pub struct UgvConfig {
     /// Vehicle limits and geometry.

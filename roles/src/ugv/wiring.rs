@@ -22,7 +22,7 @@ use super::victims::VictimList;
 use crate::Edge;
 
 /// An output of one of the UGV's cores or sources.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum UgvOutput {
     /// The pose source: the body-centre pose and the measured speed, m/s.
     Pose {
@@ -66,7 +66,7 @@ pub enum UgvOutput {
 }
 
 /// An input to one of the UGV's cores or sinks.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum Delivery {
     /// To mapping.
     Mapping(MappingMsg),

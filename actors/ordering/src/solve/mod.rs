@@ -18,7 +18,7 @@ use crate::matrix::TimeMatrix;
 pub const MAX_EXACT_VICTIMS: usize = 16;
 
 /// How an order was found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Method {
     /// No victim, or one: nothing to choose.
     Trivial,
@@ -29,7 +29,7 @@ pub enum Method {
 }
 
 /// The order to visit victims in.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VisitOrder {
     /// Reachable victims, by index into the victim list given, first to visit first. The
     /// planner plans to `sequence[0]`.

@@ -1,0 +1,122 @@
+//! `glide sim --mcap` and `glide replay`: the lock-step mission's flight recording opens
+//! with Python's `mcap` reader with the documented channels, and replays through the cores
+//! bit for bit; a changed planner setting makes replay name the first divergent plan.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn glide() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_glide"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn python() -> PathBuf {
+    std::env::var_os("GLIDE_PYTHON")
+        .map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"), PathBuf::from)
+}
+
+/// Record the default mission into `dir`.
+fn record(dir: &Path) -> PathBuf {
+    let path = dir.join("sim.mcap");
+    let out = glide()
+        .args(["sim", "--png", "none", "--svg"])
+        .arg(dir.join("sim.svg"))
+        .arg("--mcap")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("recording"), "{stdout}");
+    path
+}
+
+const SUMMARY: &str = r#"
+import json, sys
+from mcap.reader import make_reader
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f)
+    summary = reader.get_summary()
+    counts = summary.statistics.channel_message_counts
+    channels = {}
+    for cid, ch in summary.channels.items():
+        schema = summary.schemas.get(ch.schema_id)
+        channels[ch.topic] = {
+            "encoding": ch.message_encoding,
+            "schema": schema.name if schema else "",
+            "schema_encoding": schema.encoding if schema else "",
+            "count": counts.get(cid, 0),
+        }
+    meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    grid = next(json.loads(m.data) for _, c, m in reader.iter_messages(topics=["/ugv/grid"]))
+print(json.dumps({"channels": channels, "metadata": meta, "grid_columns": grid["column_count"]}))
+"#;
+
+#[test]
+fn a_sim_recording_opens_with_pythons_mcap_reader_and_replays_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = record(dir.path());
+
+    // (a) Python's reader: the channels, their schemas, messages on each.
+    let probe = Command::new(python()).args(["-c", "import mcap"]).output();
+    if probe.as_ref().is_ok_and(|o| o.status.success()) {
+        let out = Command::new(python()).args(["-c", SUMMARY]).arg(&path).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let expect = [
+            ("/ugv/core/setup", "postcard", "glide_sim::record::FlowSetup"),
+            ("/ugv/core/mapping", "postcard", "glide_sim::record::CoreStep"),
+            ("/ugv/core/planner", "postcard", "glide_sim::record::CoreStep"),
+            ("/ugv/core/ordering", "postcard", "glide_sim::record::CoreStep"),
+            ("/ugv/core/tracking", "postcard", "glide_sim::record::CoreStep"),
+            ("/ugv/core/recovery", "postcard", "glide_sim::record::CoreStep"),
+            ("/ugv/core/emergency_brake", "postcard", "glide_sim::record::CoreStep"),
+            ("/ugv/core/sources", "postcard", "glide_sim::record::SourceOutput"),
+            ("/ugv/pose", "json", "foxglove.PoseInFrame"),
+            ("/ugv/transform", "json", "foxglove.FrameTransform"),
+            ("/ugv/fix", "json", "foxglove.LocationFix"),
+            ("/ugv/plan", "json", "foxglove.SceneUpdate"),
+            ("/ugv/grid", "json", "foxglove.Grid"),
+            ("/ugv/victims", "json", "foxglove.SceneUpdate"),
+            ("/ugv/log", "json", "foxglove.Log"),
+        ];
+        for (topic, encoding, schema) in expect {
+            let ch = &v["channels"][topic];
+            assert_eq!(ch["encoding"], encoding, "{topic}: {ch}");
+            assert_eq!(ch["schema"], schema, "{topic}: {ch}");
+            assert!(ch["count"].as_u64().unwrap() > 0, "{topic} has messages: {ch}");
+        }
+        assert_eq!(v["channels"]["/ugv/grid"]["schema_encoding"], "jsonschema");
+        assert!(v["channels"]["/ugv/core/setup"]["count"] == 1);
+        let meta = &v["metadata"];
+        assert!(meta["glide.build"]["version"].as_str().is_some_and(|s| !s.is_empty()), "{meta}");
+        assert!(meta["glide.build"]["commit"].as_str().is_some_and(|s| !s.is_empty()), "{meta}");
+        assert!(meta["glide.vehicle"]["config"].as_str().is_some_and(|s| s.contains("[planner]")), "{meta}");
+        assert!(meta["glide.datum"]["latitude_deg"].as_str().is_some(), "{meta}");
+        assert_eq!(meta["glide.clock"]["epoch_utc_ns"], "1735689600000000000");
+        assert!(v["grid_columns"].as_u64().unwrap() > 0);
+    } else {
+        eprintln!("skipping the Python reader: {} lacks `mcap` (run scripts/setup)", python().display());
+    }
+
+    // (d) Replay: every core's outputs as recorded.
+    let out = glide().arg("replay").arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains(": identical"), "{stdout}");
+    let inputs: u64 = stdout.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(inputs > 1000, "{stdout}");
+    assert!(stdout.contains("of 11 cores") || stdout.contains("of 10 cores"), "{stdout}");
+
+    // A changed heading weight: the first plan that differs is reported.
+    let out = glide().arg("replay").arg(&path).args(["--set", "planner.lambda=3"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("divergence") && stdout.contains("core      Planner"), "{stdout}");
+    assert!(stdout.contains("expected  Plan") && stdout.contains("got       Plan"), "{stdout}");
+
+    // A setting that does not exist is refused, not ignored.
+    let out = glide().arg("replay").arg(&path).args(["--set", "planner.lamda=3"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+}
