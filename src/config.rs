@@ -79,6 +79,13 @@ pub(crate) struct VehicleConfig {
     /// UGV: emergency braking on the LiDAR, between arbitration and drive-by-wire.
     #[serde(default)]
     pub(crate) emergency_brake: EmergencyBrakeConfig,
+    /// UGV: where the pose comes from (NMEA-0183 over UDP or serial, the iceoryx2 pose
+    /// service) and the pose-quality gate on autonomous motion.
+    #[serde(default)]
+    pub(crate) pose_source: glide_pose::PoseSourceConfig,
+    /// UGV: the Velodyne VLP-32C (its socket, calibration, mount, ground band, window).
+    #[serde(default)]
+    pub(crate) lidar: glide_lidar::LidarConfig,
     /// UGV: PACMOD over SocketCAN.
     #[serde(default)]
     pub(crate) drive_by_wire: DriveByWireConfig,
@@ -225,6 +232,8 @@ impl Validate for VehicleConfig {
         v.section("tracking", &self.tracking);
         v.section("recovery", &self.recovery);
         v.section("emergency_brake", &self.emergency_brake);
+        v.section("pose_source", &self.pose_source);
+        v.section("lidar", &self.lidar);
         v.section("drive_by_wire", &self.drive_by_wire);
         v.section("autopilot", &self.autopilot);
         v.section("detection", &self.detection);
@@ -315,6 +324,8 @@ mod tests {
         assert_eq!(cfg.recovery, RecoveryConfig::default());
         assert_eq!(cfg.emergency_brake, EmergencyBrakeConfig::default());
         assert_eq!(cfg.drive_by_wire, DriveByWireConfig::default());
+        assert_eq!(cfg.pose_source, glide_pose::PoseSourceConfig::default());
+        assert_eq!(cfg.lidar, glide_lidar::LidarConfig::default());
         assert_eq!(cfg.shm, ShmConfig::default());
         assert_eq!(cfg.live, glide_sim_live::LiveConfig::default());
         assert_eq!(cfg.isolation, IsolationConfig::default());
@@ -455,6 +466,28 @@ mod tests {
         assert!(e.to_string().contains("expected 0.1 ..= 15"), "{e}");
         let e = VehicleConfig::parse("[vehicle]\nname = \"ugv\"\n[emergency_brake]\nreaction = 0.3\n").unwrap_err();
         assert_eq!(e.key_path, "emergency_brake.reaction", "unknown keys are errors: {e}");
+    }
+
+    #[test]
+    fn the_senses_sections_are_validated_where_they_are_written() {
+        let ugv = "[vehicle]\nname = \"ugv\"\n";
+        let cfg = VehicleConfig::parse(&format!(
+            "{ugv}[pose_source]\nkind = \"nmea-udp\"\nbind = \"127.0.0.1:0\"\n[lidar]\nbind = \"127.0.0.1:0\"\nwindow_side_m = 30.0\n[live]\nsenses = \"packets\"\n"
+        ))
+        .unwrap();
+        assert_eq!(cfg.pose_source.kind, glide_pose::SourceKind::NmeaUdp);
+        assert_eq!(cfg.lidar.window_side_m, 30.0);
+        assert_eq!(cfg.live.senses, glide_sim_live::Senses::Packets);
+        let e = VehicleConfig::parse(&format!("{ugv}[pose_source]\nkind = \"nmea-serial\"\n")).unwrap_err();
+        assert_eq!(e.key_path, "pose_source.device");
+        let e = VehicleConfig::parse(&format!("{ugv}[pose_source.gate]\nmax_age_s = 0.0\n")).unwrap_err();
+        assert_eq!((e.key_path.as_str(), e.line), ("pose_source.gate.max_age_s", Some(4)));
+        let e = VehicleConfig::parse(&format!("{ugv}[lidar]\nmin_hits = 0\n")).unwrap_err();
+        assert_eq!(e.key_path, "lidar.min_hits");
+        let e =
+            VehicleConfig::parse(&format!("{ugv}[live.fix_drop]\nafter_m = 1.0\nfor_s = 1.0\nquality = \"single\"\n"))
+                .unwrap_err();
+        assert_eq!(e.key_path, "live.fix_drop", "a receiver's report: packets only");
     }
 
     #[test]

@@ -28,11 +28,14 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
     const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
     const CAMERA_SIM: &str = glide_sim_live::camera::CHILD_NAME;
     match role {
-        // `world` runs only under --simulate (the simulated vehicle and its sensors).
+        // `world` runs only under --simulate (the simulated vehicle and its sensors); `pose`
+        // and `lidar` on real hardware, and under --simulate with `[live] senses = "packets"`.
         Role::Ugv => &[
             HEARTBEAT,
             glide_drive_by_wire::actor::CHILD_NAME,
             world::CHILD_NAME,
+            crate::ugv::senses::POSE_CHILD,
+            crate::ugv::senses::LIDAR_CHILD,
             glide_mapping::actor::CHILD_NAME,
             glide_planner::actor::CHILD_NAME,
             glide_ordering::actor::CHILD_NAME,
@@ -158,8 +161,10 @@ mod tests {
             let paths = t.tree.registry().paths();
             assert_eq!(paths[1], format!("{name}/heartbeat"));
             // Every child but `camera-sim`, `camera`, `geolocation` and `detection` (not
-            // configured here).
-            let expected = child_names(role).len() - 4 * usize::from(role != Role::Ugv);
+            // configured here), and the UGV's own `pose` and `lidar` (the world's senses are
+            // direct by default).
+            let expected =
+                child_names(role).len() - 4 * usize::from(role != Role::Ugv) - 2 * usize::from(role == Role::Ugv);
             assert_eq!(paths.len(), 1 + expected);
         }
     }

@@ -4,6 +4,8 @@
 //! [`UgvPeers::emit`], which routes it and delivers each input through the receiving
 //! actor's stable handle (buffered across that actor's restarts).
 
+pub(crate) mod senses;
+
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex, OnceLock};
 
@@ -245,7 +247,8 @@ pub(crate) struct UgvParts {
 
 /// The UGV's children for `cfg`, talking over `link`, in start order: the actuator first
 /// (it brakes from its first period while nothing commands it), the live world under
-/// `--simulate` (the simulated vehicle and its sensors), then the pipeline from map to
+/// `--simulate` (the simulated vehicle and its sensors), the vehicle's own senses (`pose`,
+/// `lidar`: see [`senses`]), then the pipeline from map to
 /// command, the emergency brake last before the fleet inbox (see `tree::child_names`).
 pub(crate) fn children(
     cfg: &VehicleConfig,
@@ -278,16 +281,22 @@ pub(crate) fn children_with(
     let scout = cfg.fleet.vehicles.iter().find(|v| v.role == Role::UavScout).map(|v| VehicleId(v.id)).unwrap_or(me);
 
     let mut children = vec![dbw::child(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory.clone(), sim.clone())];
+    let own_senses = senses::plan(cfg, hardware, world);
     if let (Some(sim), true) = (&sim, world) {
         let setup = glide_sim_live::WorldSetup {
             live: cfg.live.clone(),
             ugv: cfg.ugv.clone(),
             resolution_m: cfg.mapping.resolution_m,
             arrival_radius_m: cfg.tracking.arrival_radius_m,
+            packets: own_senses.as_ref().and_then(|o| o.packets.clone()),
         };
         let p = peers.clone();
         let out = glide_sim_live::VehicleOut { senses: Arc::new(move |o| p.emit(o)), dbw: peers.dbw.clone() };
         children.push(glide_sim_live::child(setup, sim.clone(), out, board));
+    }
+    if let Some(own) = own_senses {
+        let p = peers.clone();
+        children.extend(own.children(Arc::new(move |o| p.emit(o))));
     }
     let p = peers.clone();
     let grid = Arc::new(move |u| p.emit(UgvOutput::Grid(u)));

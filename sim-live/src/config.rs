@@ -2,10 +2,48 @@
 
 use std::path::{Path, PathBuf};
 
+use glide_pose::FixQuality;
 use glide_runtime::config::{Validate, Validator};
 use glide_sim::world::{StartEntry, VictimEntry, WorldFile};
 use glide_sim::{World, WorldError};
 use serde::{Deserialize, Serialize};
+
+/// How the simulated vehicle's senses reach the UGV's wiring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Senses {
+    /// The world hands its true pose and its truth-grid LiDAR window to the wiring.
+    Direct,
+    /// The world sends NMEA-0183 over UDP to `[pose_source] bind` and VLP-32C data packets
+    /// over UDP to `[lidar] bind`; the vehicle's own `pose` and `lidar` children decode them.
+    Packets,
+}
+
+/// A stretch where the simulated GNSS receiver reports a worse fix (`senses = "packets"`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixDrop {
+    /// Starts once the cart has driven this far, metres.
+    pub after_m: f64,
+    /// Lasts this long, seconds.
+    pub for_s: f64,
+    /// The quality reported meanwhile.
+    pub quality: FixQuality,
+}
+
+/// A box that appears in front of the cart once it has driven `after_m` (`senses = "packets"`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PopUp {
+    /// Appears once the cart has driven this far, metres.
+    pub after_m: f64,
+    /// Its near face this far ahead of the cart's front, metres.
+    pub ahead_m: f64,
+    /// Depth along the cart's heading, metres.
+    pub length_m: f64,
+    /// Width across it, metres.
+    pub width_m: f64,
+}
 
 /// Settings of the live simulated world (read only with `--simulate`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,6 +80,18 @@ pub struct LiveConfig {
     pub camera_rate_hz: f64,
     /// A rendered victim's side on the ground, metres.
     pub victim_size_m: f64,
+    /// UGV: how the pose and the LiDAR reach the vehicle.
+    pub senses: Senses,
+    /// UGV, `senses = "packets"`: NMEA epochs (GGA, RMC, HDT) per second.
+    pub nmea_rate_hz: f64,
+    /// UGV, `senses = "packets"`: the fix quality the simulated receiver reports.
+    pub nmea_fix_quality: FixQuality,
+    /// UGV, `senses = "packets"`: a stretch of worse fix quality (none by default).
+    pub fix_drop: Option<FixDrop>,
+    /// UGV, `senses = "packets"`: height of the world's obstacles for the LiDAR, metres.
+    pub obstacle_height_m: f64,
+    /// UGV, `senses = "packets"`: an obstacle that appears in front of the cart (none by default).
+    pub pop_up: Option<PopUp>,
 }
 
 impl Default for LiveConfig {
@@ -60,6 +110,12 @@ impl Default for LiveConfig {
             camera: false,
             camera_rate_hz: 10.0,
             victim_size_m: 1.0,
+            senses: Senses::Direct,
+            nmea_rate_hz: 10.0,
+            nmea_fix_quality: FixQuality::RtkFixed,
+            fix_drop: None,
+            obstacle_height_m: 1.5,
+            pop_up: None,
         }
     }
 }
@@ -105,5 +161,28 @@ impl Validate for LiveConfig {
         v.range("airborne_m", self.airborne_m, 0.0, 120.0);
         v.range("camera_rate_hz", self.camera_rate_hz, 0.1, 60.0);
         v.range("victim_size_m", self.victim_size_m, 0.05, 10.0);
+        v.range("nmea_rate_hz", self.nmea_rate_hz, 1.0, 50.0);
+        v.range("obstacle_height_m", self.obstacle_height_m, 0.1, 20.0);
+        if let Some(d) = &self.fix_drop {
+            v.range("fix_drop.after_m", d.after_m, 0.0, 100_000.0);
+            v.range("fix_drop.for_s", d.for_s, 0.0, 3600.0);
+        }
+        if let Some(p) = &self.pop_up {
+            v.range("pop_up.after_m", p.after_m, 0.0, 100_000.0);
+            v.range("pop_up.ahead_m", p.ahead_m, 0.0, 100.0);
+            v.range("pop_up.length_m", p.length_m, 0.05, 50.0);
+            v.range("pop_up.width_m", p.width_m, 0.05, 50.0);
+        }
+        let packets = self.senses == Senses::Packets;
+        v.check(
+            "fix_drop",
+            packets || self.fix_drop.is_none(),
+            "needs senses = \"packets\" (it is a receiver's report)",
+        );
+        v.check(
+            "pop_up",
+            packets || self.pop_up.is_none(),
+            "needs senses = \"packets\" (the truth-grid window is fixed)",
+        );
     }
 }

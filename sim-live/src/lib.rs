@@ -23,9 +23,11 @@
 pub mod camera;
 mod config;
 pub mod px4;
+pub mod senses;
 pub mod world;
 
 pub use camera::{airframe_tap, camera_child, AirframeTap, RenderedCamera};
-pub use config::LiveConfig;
+pub use config::{FixDrop, LiveConfig, PopUp, Senses};
 pub use px4::px4_child;
+pub use senses::SenseTargets;
 pub use world::{child, VehicleOut, WorldSetup};

@@ -22,7 +22,9 @@ use tokio::task::JoinHandle;
 use glide_drive_by_wire::actor::{DbwPeerMsg, SharedPacmod};
 use glide_runtime::supervisor::Peer;
 
-use crate::LiveConfig;
+use crate::senses::{walls_of, SenseTargets, SensesSetup, SensesThread, Truth};
+use crate::{LiveConfig, Senses};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The child's name in the tree (`ugv/world`).
 pub const CHILD_NAME: &str = "world";
@@ -53,6 +55,32 @@ struct LiveShared {
     /// What the judge has seen: victims reached, contacts with obstacles.
     judged: Mutex<Judged>,
     arrival_radius_m: f64,
+    /// `senses = "packets"`: what the senses thread needs, and what it shares with the tick.
+    packets: Option<PacketSenses>,
+    /// The cart as last stepped, for the senses thread.
+    truth_now: Arc<Mutex<Option<Truth>>>,
+    /// The pop-up box, once it is out.
+    pop_up: Arc<Mutex<Option<Vec<Point2>>>>,
+    /// Half the cart's length, metres.
+    half_length_m: f64,
+    /// The senses thread's CPU time, packets and NMEA sentences sent (across restarts).
+    senses_cpu_us: Arc<AtomicU64>,
+    packets_sent: Arc<AtomicU64>,
+    sentences_sent: Arc<AtomicU64>,
+}
+
+/// `[live] senses = "packets"`: where the simulated receiver and LiDAR send, and what they
+/// need to know of the vehicle.
+#[derive(Debug, Clone)]
+pub struct PacketSenses {
+    /// The adapters' bound addresses (set by the `pose` and `lidar` children).
+    pub targets: SenseTargets,
+    /// The fleet datum the NMEA positions are about.
+    pub datum: glide_params::Datum,
+    /// Where the GNSS antenna sits on the cart (`[pose_source] antenna`).
+    pub antenna: glide_pose::config::AntennaOffset,
+    /// Where the LiDAR sits on the cart (`[lidar] mount_*`).
+    pub mount: glide_lidar::pose::Mount,
 }
 
 /// The world's judge's record, as the panel [`PANEL`] shows it.
@@ -86,6 +114,15 @@ struct WorldPanel<'a> {
     /// The brake PACMOD applies, 0..1.
     brake: f64,
     victims: usize,
+    /// `direct` or `packets`.
+    senses: Senses,
+    /// `packets`: VLP-32C packets and NMEA sentences sent, and the CPU seconds the senses
+    /// thread has used to encode and send them.
+    packets_sent: u64,
+    nmea_sentences_sent: u64,
+    senses_cpu_s: f64,
+    /// The pop-up obstacle is out.
+    pop_up: bool,
     #[serde(flatten)]
     judged: &'a Judged,
 }
@@ -111,13 +148,16 @@ pub struct WorldSetup {
     pub resolution_m: f64,
     /// Tracking's arrival radius, metres (the world's own judge of arrival).
     pub arrival_radius_m: f64,
+    /// `senses = "packets"`: where the packets go (required then; ignored with `direct`).
+    pub packets: Option<PacketSenses>,
 }
 
 /// The world child for `setup`, on the vehicle's simulated PACMOD. The world is loaded at
 /// the first start (a bad file fails the child like a missing device); the vehicle keeps
 /// its place across restarts of this child, as a real one would.
 pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: StateBoard) -> ChildSpec {
-    let WorldSetup { live, ugv, resolution_m, arrival_radius_m } = setup;
+    let WorldSetup { live, ugv, resolution_m, arrival_radius_m, packets } = setup;
+    let packets = packets.filter(|_| live.senses == Senses::Packets);
     let peers = out;
     let shared: Arc<Mutex<Option<Arc<LiveShared>>>> = Arc::new(Mutex::new(None));
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
@@ -125,7 +165,15 @@ pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: St
         let s = match &*slot {
             Some(s) => s.clone(),
             None => {
-                let s = Arc::new(load(&live, &ugv, (resolution_m, arrival_radius_m), &pacmod, &peers, &board)?);
+                let s = Arc::new(load(
+                    &live,
+                    &ugv,
+                    (resolution_m, arrival_radius_m),
+                    &pacmod,
+                    &peers,
+                    &board,
+                    packets.clone(),
+                )?);
                 *slot = Some(s.clone());
                 s
             }
@@ -141,6 +189,7 @@ fn load(
     pacmod: &SharedPacmod,
     peers: &VehicleOut,
     board: &StateBoard,
+    packets: Option<PacketSenses>,
 ) -> Result<LiveShared, StartError> {
     let world = cfg.load_world().map_err(|e| StartError::Factory(format!("live world: {e}")))?;
     let truth = TruthGrid::new(&world, resolution_m);
@@ -158,6 +207,13 @@ fn load(
         pacmod: pacmod.clone(),
         vehicle_out: peers.clone(),
         board: board.clone(),
+        packets,
+        truth_now: Arc::default(),
+        pop_up: Arc::default(),
+        half_length_m: ugv.length_m / 2.0,
+        senses_cpu_us: Arc::default(),
+        packets_sent: Arc::default(),
+        sentences_sent: Arc::default(),
     })
 }
 
@@ -183,6 +239,10 @@ struct WorldState {
     lidar: LidarWindow,
     colliding: bool,
     timer: JoinHandle<()>,
+    /// `senses = "packets"`: the thread that encodes and sends them.
+    senses: Option<SensesThread>,
+    /// The heading at the last step, for the yaw rate.
+    last_heading: Option<f64>,
 }
 
 impl Actor for WorldActor {
@@ -211,6 +271,29 @@ impl Actor for WorldActor {
         if shared.cfg.announce_victims {
             (shared.vehicle_out.senses)(UgvOutput::KnownVictims(shared.world.victims.clone()));
         }
+        let senses = match &shared.packets {
+            Some(p) => {
+                let c = &shared.cfg;
+                let setup = SensesSetup {
+                    targets: p.targets.clone(),
+                    datum: p.datum,
+                    antenna: p.antenna,
+                    mount: p.mount,
+                    nmea_rate_hz: c.nmea_rate_hz,
+                    quality: c.nmea_fix_quality,
+                    fix_drop: c.fix_drop,
+                    walls: walls_of(&shared.world.obstacles, c.obstacle_height_m),
+                    pop_up: shared.pop_up.clone(),
+                    obstacle_height_m: c.obstacle_height_m,
+                    truth: shared.truth_now.clone(),
+                    cpu_us: shared.senses_cpu_us.clone(),
+                    packets: shared.packets_sent.clone(),
+                    sentences: shared.sentences_sent.clone(),
+                };
+                Some(SensesThread::spawn(setup)?)
+            }
+            None => None,
+        };
         let now = Instant::now();
         let empty = GridGeometry {
             origin: Point2::new(0.0, 0.0),
@@ -229,11 +312,14 @@ impl Actor for WorldActor {
             lidar: LidarWindow::new(empty),
             colliding: false,
             timer,
+            senses,
+            last_heading: None,
         })
     }
 
     async fn post_stop(&self, _myself: ActorRef<WorldMsg>, st: &mut WorldState) -> Result<(), ActorProcessingErr> {
         st.timer.abort();
+        st.senses.take();
         Ok(())
     }
 
@@ -272,7 +358,19 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         pacmod.script.speed_mps = Some(v.speed_mps);
         (v.centre_pose(), v.speed_mps, v.footprint(), a.enabled, v.odometer_m, a.brake)
     };
-    (s.vehicle_out.senses)(UgvOutput::Pose { pose, speed_mps: speed });
+    let yaw_rate = match st.last_heading {
+        Some(h) if dt > 0.0 => glide_sim::vehicle::wrap(pose.heading_rad - h) / dt,
+        _ => 0.0,
+    };
+    st.last_heading = Some(pose.heading_rad);
+    if s.packets.is_some() {
+        let t_us = glide_runtime::clock::monotonic_us();
+        *s.truth_now.lock().unwrap_or_else(|p| p.into_inner()) =
+            Some(Truth { t_us, pose, speed_mps: speed, yaw_rate, driven_m });
+        pop_up(s, pose, driven_m, &footprint);
+    } else {
+        (s.vehicle_out.senses)(UgvOutput::Pose { pose, speed_mps: speed });
+    }
     let (sin, cos) = pose.heading_rad.sin_cos();
     s.board.set(StateSnapshot {
         pose,
@@ -280,7 +378,7 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         velocity_mps: [(speed * cos) as f32, (speed * sin) as f32, 0.0],
         mode: if enabled { VehicleMode::Autonomous } else { VehicleMode::Standby },
     });
-    if now >= st.next_lidar {
+    if s.packets.is_none() && now >= st.next_lidar {
         st.next_lidar = now + Duration::from_secs_f64(1.0 / s.cfg.lidar_rate_hz);
         lidar_window(&s.truth, pose.position(), s.cfg.lidar_window_m, &mut st.lidar);
         (s.vehicle_out.senses)(UgvOutput::Lidar(st.lidar.clone()));
@@ -309,7 +407,9 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         tracing::info!(driven_m, left = remaining.len(), "live world: the vehicle's centre reached a victim");
     }
     drop(remaining);
-    let colliding = s.world.collides(&footprint);
+    let popped = s.pop_up.lock().unwrap_or_else(|p| p.into_inner()).clone();
+    let colliding = s.world.collides(&footprint)
+        || popped.as_ref().is_some_and(|ring| glide_sim::geometry::polygons_intersect(ring, &footprint));
     if colliding && !st.colliding {
         judged.collisions += 1;
         tracing::warn!(x = pose.x, y = pose.y, "live world: the vehicle touches an obstacle");
@@ -327,10 +427,31 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
             enabled,
             brake,
             victims: s.world.victims.len(),
+            senses: s.cfg.senses,
+            packets_sent: s.packets_sent.load(Ordering::Relaxed),
+            nmea_sentences_sent: s.sentences_sent.load(Ordering::Relaxed),
+            senses_cpu_s: s.senses_cpu_us.load(Ordering::Relaxed) as f64 * 1e-6,
+            pop_up: popped.is_some(),
             judged: &judged,
         };
         st.panels.publish(PANEL, &panel);
     }
+}
+
+/// Put the pop-up box in front of the cart once it has driven `[live] pop_up.after_m`.
+fn pop_up(s: &LiveShared, pose: glide_messages::Pose2, driven_m: f64, footprint: &[Point2]) {
+    let Some(p) = s.cfg.pop_up.filter(|p| driven_m >= p.after_m) else { return };
+    let mut slot = s.pop_up.lock().unwrap_or_else(|p| p.into_inner());
+    if slot.is_some() {
+        return;
+    }
+    let (sin, cos) = pose.heading_rad.sin_cos();
+    let ahead = s.half_length_m + p.ahead_m + p.length_m / 2.0;
+    let centre = Point2::new(pose.x + ahead * cos, pose.y + ahead * sin);
+    let ring = glide_sim::geometry::rectangle(centre, p.length_m, p.width_m, pose.heading_rad);
+    debug_assert!(!glide_sim::geometry::polygons_intersect(&ring, footprint));
+    tracing::info!(x = centre.x, y = centre.y, driven_m, "live world: an obstacle appears in front of the cart");
+    *slot = Some(ring);
 }
 
 /// The safety driver's engage: once PACMOD's firmware is known and it stands by.

@@ -1,0 +1,292 @@
+//! The ground vehicle's own senses in live simulated missions (`[live] senses = "packets"`):
+//! the world sends NMEA-0183 and VLP-32C packets over UDP, and the vehicle's real `pose`
+//! and `lidar` adapters decode them. A mission to a victim around a wall; a fix that drops
+//! to single stops the cart with the `pose/quality` alarm and it drives on once the fix is
+//! back; an obstacle appearing in front of the cart is braked for before contact; and the
+//! Python example publisher drives the `shm` pose input.
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+mod support;
+use support::{counter, run_simulated, status, Guard};
+
+/// The live missions run in real time: one at a time on a 2-core machine.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Liveness deadline: generous for a shared 2-core machine, never a speed assertion.
+const DEADLINE: Duration = Duration::from_secs(180);
+
+/// The wall of tests/live_sim.rs: 14 m across the line from the start to the victim.
+const WORLD: &str = r#"
+name = "one-wall"
+bounds_m = [60.0, 60.0]
+
+[start]
+x = 10.0
+y = 30.0
+heading_deg = 0.0
+
+[[victims]]
+x = 45.0
+y = 30.0
+
+[[obstacles]]
+center = [27.0, 30.0]
+size = [1.5, 14.0]
+yaw_deg = 0.0
+"#;
+
+struct Vehicle {
+    _dir: tempfile::TempDir,
+    config: PathBuf,
+    log: PathBuf,
+    guard: Guard,
+    started: Instant,
+}
+
+/// `glide run --simulate` with the packet senses and `live` (more `[live]` keys) and `extra`
+/// (more sections).
+fn start(live: &str, extra: &str, world: bool) -> Vehicle {
+    let dir = tempfile::tempdir().unwrap();
+    let world_line = if world {
+        let file = dir.path().join("world.toml");
+        std::fs::write(&file, WORLD).unwrap();
+        format!("world = \"{}\"\n", file.display())
+    } else {
+        String::new()
+    };
+    let config = dir.path().join("ugv.toml");
+    std::fs::write(
+        &config,
+        format!(
+            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{run}\"\n\n[shm]\nprefix = \"glide/senses-test-{pid}-{n}/ugv\"\n\n\
+             [pose_source]\nbind = \"127.0.0.1:0\"\n\n[lidar]\nbind = \"127.0.0.1:0\"\nwindow_side_m = 30.0\n\n{extra}\n\
+             [live]\nsenses = \"packets\"\n{world_line}{live}\n",
+            run = dir.path().join("run").display(),
+            pid = std::process::id(),
+            n = dir.path().file_name().unwrap().to_string_lossy().replace('.', ""),
+        ),
+    )
+    .unwrap();
+    let log = dir.path().join("glide.log");
+    let guard = run_simulated(&config, Some(&log), &[]);
+    Vehicle { _dir: dir, config, log, guard, started: Instant::now() }
+}
+
+impl Vehicle {
+    fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// The status once `pred` holds, within [`DEADLINE`]; the process must stay up.
+    fn until(&mut self, what: &str, pred: impl Fn(&serde_json::Value) -> bool) -> serde_json::Value {
+        let end = Instant::now() + DEADLINE;
+        loop {
+            if let Some(s) = status(&self.config) {
+                if pred(&s) {
+                    return s;
+                }
+            }
+            let exited = self.guard.0.as_mut().unwrap().try_wait().unwrap();
+            assert!(exited.is_none(), "glide run exited early ({exited:?}):\n{}", self.log());
+            assert!(Instant::now() < end, "{what}: not within {DEADLINE:?}:\n{}", self.log());
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    /// SIGTERM, and a clean exit.
+    fn stop(mut self) -> String {
+        let log = self.log();
+        support::stop(Guard(self.guard.0.take()));
+        log
+    }
+}
+
+fn alarm<'a>(s: &'a serde_json::Value, key: &str) -> Option<&'a serde_json::Value> {
+    s["alarms"].as_array().and_then(|a| a.iter().find(|a| a["key"] == key))
+}
+
+fn alarm_text(s: &serde_json::Value, key: &str) -> String {
+    alarm(s, key).and_then(|a| a["message"].as_str()).unwrap_or_default().to_owned()
+}
+
+fn world(s: &serde_json::Value) -> &serde_json::Value {
+    &s["panels"]["world"]
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// CPU seconds used so far by the threads of `pid` whose name starts with `prefix`.
+fn thread_cpu_s(pid: u32, prefix: &str) -> f64 {
+    let tick = 100.0; // USER_HZ on Linux
+    let mut total = 0.0;
+    for task in std::fs::read_dir(format!("/proc/{pid}/task")).into_iter().flatten().flatten() {
+        let Ok(stat) = std::fs::read_to_string(task.path().join("stat")) else { continue };
+        let (Some(open), Some(close)) = (stat.find('('), stat.rfind(')')) else { continue };
+        if !stat[open + 1..close].starts_with(prefix) {
+            continue;
+        }
+        let fields: Vec<&str> = stat[close + 2..].split_whitespace().collect();
+        let ticks: f64 = fields[11].parse::<f64>().unwrap_or(0.0) + fields[12].parse::<f64>().unwrap_or(0.0);
+        total += ticks / tick;
+    }
+    total
+}
+
+fn process_cpu_s(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    let close = stat.rfind(')').unwrap_or(0);
+    let fields: Vec<&str> = stat.get(close + 2..).unwrap_or("").split_whitespace().collect();
+    (fields.get(11).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0)
+        + fields.get(12).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0))
+        / 100.0
+}
+
+fn assert_senses_ran(s: &serde_json::Value) {
+    for name in ["pose", "lidar", "world", "mapping", "emergency-brake"] {
+        let a = support::actor(s, &format!("ugv/{name}"));
+        assert_eq!(a["state"], "running", "{name}");
+        assert_eq!(a["restarts"], 0, "{name} restarted: {}", a["last_failure"]);
+    }
+    assert!(counter(s, "ugv/pose", "fixes") > 10, "{}", support::actor(s, "ugv/pose"));
+    assert!(counter(s, "ugv/lidar", "revolutions") > 10, "{}", support::actor(s, "ugv/lidar"));
+    assert_eq!(counter(s, "ugv/lidar", "bad"), 0);
+    assert_eq!(counter(s, "ugv/pose", "rejected"), 0);
+}
+
+#[test]
+fn with_packet_senses_the_ugv_drives_around_a_wall_to_the_victim() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let mut v = start("", "", true);
+    let pid = v.guard.0.as_ref().unwrap().id();
+    let s = v.until("victim reached", |s| alarm(s, "mission/victim-reached").is_some());
+    let elapsed = v.started.elapsed().as_secs_f64();
+    assert_senses_ran(&s);
+    let w = world(&s);
+    assert_eq!(w["senses"], "packets");
+    assert_eq!(w["collisions"], 0, "the cart touched the wall: {w}");
+    assert!(alarm(&s, "pose/quality").is_none(), "{:?}", s["alarms"]);
+    // CPU of the packet path: the world's encoder thread, the LiDAR receiver and the NMEA
+    // source (their own threads), against the whole process, over the mission.
+    let encode = f(&w["senses_cpu_s"]);
+    let rx = thread_cpu_s(pid, "lidar-rx");
+    let nmea = thread_cpu_s(pid, "pose-nmea-udp");
+    let all = process_cpu_s(pid);
+    let packets = w["packets_sent"].as_u64().unwrap_or(0);
+    eprintln!(
+        "packet path over {elapsed:.1} s: {packets} VLP-32C packets; CPU s: encoder {encode:.2}, lidar-rx {rx:.2}, \
+         nmea {nmea:.2}, whole process {all:.2} ({:.1} % / {:.1} % / {:.1} % of one core)",
+        100.0 * encode / elapsed,
+        100.0 * rx / elapsed,
+        100.0 * all / elapsed
+    );
+    let log = v.stop();
+    assert!(!log.contains("touches an obstacle"), "the vehicle touched the wall:\n{log}");
+}
+
+#[test]
+fn a_fix_that_drops_to_single_stops_the_cart_until_it_recovers() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let live = "field_m = 100.0\nstart = [20.0, 50.0, 0.0]\nvictims = [[50.0, 50.0]]\n\
+                fix_drop = { after_m = 4.0, for_s = 5.0, quality = \"single\" }\n";
+    let mut v = start(live, "", false);
+    let s = v.until("the fix drops to single", |s| alarm_text(s, "pose/quality").contains("dropped to single"));
+    assert!(alarm_text(&s, "pose/quality").contains("braking and holding"), "{}", alarm_text(&s, "pose/quality"));
+    assert_eq!(alarm(&s, "pose/quality").unwrap()["severity"], "critical");
+    // Held: the cart comes to rest while the alarm stands.
+    let s = v.until("the cart stops while held", |s| {
+        alarm(s, "pose/quality").is_some() && f(&world(s)["speed_mps"]).abs() < 0.05
+    });
+    let held_at = f(&world(&s)["driven_m"]);
+    assert!(held_at >= 4.0, "held at {held_at} m");
+    assert_eq!(s["panels"]["pose"]["motion"], "hold");
+    // The fix is back: after the gate's recovery the alarm clears and the cart drives on.
+    let s =
+        v.until("motion resumes", |s| alarm(s, "pose/quality").is_none() && f(&world(s)["driven_m"]) > held_at + 1.0);
+    assert_eq!(s["panels"]["pose"]["motion"], "allowed");
+    let s = v.until("victim reached", |s| alarm(s, "mission/victim-reached").is_some());
+    assert_senses_ran(&s);
+    assert_eq!(world(&s)["collisions"], 0);
+    assert!(counter(&s, "ugv/pose", "held") >= 1);
+    v.stop();
+}
+
+#[test]
+fn an_obstacle_appearing_in_front_of_the_cart_is_braked_for_before_contact() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let live = "field_m = 100.0\nstart = [20.0, 50.0, 0.0]\nvictims = [[60.0, 50.0]]\n\
+                pop_up = { after_m = 6.0, ahead_m = 2.0, length_m = 1.0, width_m = 8.0 }\n";
+    let mut v = start(live, "", false);
+    let s = v.until("the cart brakes for it and stands", |s| {
+        world(s)["pop_up"] == true
+            && counter(s, "ugv/emergency-brake", "engagements") >= 1
+            && f(&world(s)["speed_mps"]).abs() < 0.05
+    });
+    assert_eq!(world(&s)["collisions"], 0, "contact: {}", world(&s));
+    assert!(v.log().contains("an obstacle appears in front of the cart"), "the obstacle appeared:\n{}", v.log());
+    assert_senses_ran(&s);
+    let log = v.stop();
+    assert!(!log.contains("touches an obstacle"), "contact:\n{log}");
+}
+
+/// The project's Python: `GLIDE_PYTHON`, else `.venv/bin/python`, able to import iceoryx2.
+fn python() -> PathBuf {
+    let python = std::env::var_os("GLIDE_PYTHON")
+        .filter(|v| !v.is_empty())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| support::root().join(".venv/bin/python"));
+    let probe = Command::new(&python).args(["-c", "import iceoryx2"]).output();
+    match probe {
+        Ok(out) if out.status.success() => python,
+        _ => panic!("{} cannot import iceoryx2: run scripts/setup (or set GLIDE_PYTHON)", python.display()),
+    }
+}
+
+#[test]
+fn the_python_pose_publisher_drives_the_shm_pose_input() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let python = python();
+    // No NMEA: the pose comes from the pose service only (`engage = false`: the cart stays).
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("ugv.toml");
+    let prefix = format!("glide/senses-shm-{}/ugv", std::process::id());
+    std::fs::write(
+        &config,
+        format!(
+            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[shm]\nprefix = \"{prefix}\"\n\n\
+             [pose_source]\nkind = \"shm\"\n\n[lidar]\nbind = \"127.0.0.1:0\"\n\n[live]\nsenses = \"packets\"\nengage = false\n",
+            dir.path().join("run").display()
+        ),
+    )
+    .unwrap();
+    let log = dir.path().join("glide.log");
+    let guard = run_simulated(&config, Some(&log), &[]);
+    let mut v = Vehicle { _dir: dir, config, log, guard, started: Instant::now() };
+    let s = v.until("the pose child waits for a pose", |s| alarm_text(s, "pose/quality").contains("no pose fix"));
+    assert_eq!(s["panels"]["pose"]["source"], "shm");
+    let mut publisher = Command::new(&python)
+        .arg(support::root().join("scripts/examples/publish_pose.py"))
+        .args(["--service", &format!("{prefix}/pose/samples"), "--x", "5", "--y", "10", "--heading-deg", "30"])
+        .args(["--speed", "0", "--quality", "4", "--rate", "20", "--count", "2000"])
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("starting the example publisher");
+    let s = v.until("the published pose allows motion", |s| {
+        alarm(s, "pose/quality").is_none() && s["panels"]["pose"]["motion"] == "allowed"
+    });
+    let pose = &s["panels"]["pose"];
+    assert!((f(&pose["x"]) - 5.0).abs() < 1e-6 && (f(&pose["y"]) - 10.0).abs() < 1e-6, "{pose}");
+    assert!((f(&pose["heading_rad"]) - 30f64.to_radians()).abs() < 1e-6, "{pose}");
+    assert!(counter(&s, "ugv/pose", "fixes") >= 20);
+    // The publisher stops: the pose goes stale and the gate holds again.
+    let _ = publisher.kill();
+    let _ = publisher.wait();
+    let s = v.until("a stale pose holds", |s| alarm_text(s, "pose/quality").contains("old"));
+    assert_eq!(s["panels"]["pose"]["motion"], "hold");
+    v.stop();
+}
