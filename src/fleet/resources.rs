@@ -93,10 +93,20 @@ mod tests {
     fn this_process_uses_cpu_and_memory() {
         let mut s = Sampler::default();
         let me = std::process::id();
-        // Burn a little CPU so the sample cannot be zero.
+        // Burn CPU until the kernel's own clock of this process shows 300 ms, well over the
+        // 10 ms tick `/proc/<pid>/stat` counts in.
+        let cpu_now = || {
+            let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+            // SAFETY: `t` is a valid timespec for the call to write.
+            unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+            t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+        };
+        let start = cpu_now();
         let mut x = 0u64;
-        for i in 0..20_000_000u64 {
-            x = x.wrapping_mul(31).wrapping_add(i);
+        while cpu_now() - start < 0.3 {
+            for i in 0..1_000_000u64 {
+                x = x.wrapping_mul(31).wrapping_add(i);
+            }
         }
         std::hint::black_box(x);
         s.sample("me", Some(me));
