@@ -45,6 +45,8 @@ struct Vehicle {
     log: PathBuf,
     guard: Guard,
     started: Instant,
+    /// `[shm] prefix`.
+    prefix: String,
 }
 
 /// `glide run --simulate` with the packet senses and `live` (more `[live]` keys) and `extra`
@@ -59,21 +61,24 @@ fn start(live: &str, extra: &str, world: bool) -> Vehicle {
         String::new()
     };
     let config = dir.path().join("ugv.toml");
+    let prefix = format!(
+        "glide/senses-test-{}-{}/ugv",
+        std::process::id(),
+        dir.path().file_name().unwrap().to_string_lossy().replace('.', "")
+    );
     std::fs::write(
         &config,
         format!(
-            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{run}\"\n\n[shm]\nprefix = \"glide/senses-test-{pid}-{n}/ugv\"\n\n\
+            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{run}\"\n\n[shm]\nprefix = \"{prefix}\"\n\n\
              [pose_source]\nbind = \"127.0.0.1:0\"\n\n[lidar]\nbind = \"127.0.0.1:0\"\nwindow_side_m = 30.0\n\n{extra}\n\
              [live]\nsenses = \"packets\"\n{world_line}{live}\n",
             run = dir.path().join("run").display(),
-            pid = std::process::id(),
-            n = dir.path().file_name().unwrap().to_string_lossy().replace('.', ""),
         ),
     )
     .unwrap();
     let log = dir.path().join("glide.log");
     let guard = run_simulated(&config, Some(&log), &[]);
-    Vehicle { _dir: dir, config, log, guard, started: Instant::now() }
+    Vehicle { _dir: dir, config, log, guard, started: Instant::now(), prefix }
 }
 
 impl Vehicle {
@@ -171,6 +176,7 @@ fn with_packet_senses_the_ugv_drives_around_a_wall_to_the_victim() {
     assert_eq!(w["senses"], "packets");
     assert_eq!(w["collisions"], 0, "the cart touched the wall: {w}");
     assert!(alarm(&s, "pose/quality").is_none(), "{:?}", s["alarms"]);
+    assert_clouds_published(&v);
     // CPU of the packet path: the world's encoder thread, the LiDAR receiver and the NMEA
     // source (their own threads), against the whole process, over the mission.
     let encode = f(&w["senses_cpu_s"]);
@@ -234,6 +240,32 @@ fn an_obstacle_appearing_in_front_of_the_cart_is_braked_for_before_contact() {
     assert!(!log.contains("touches an obstacle"), "contact:\n{log}");
 }
 
+/// An independent consumer (`scripts/examples/read_cloud.py`, iceoryx2's Python bindings)
+/// reads two of the running vehicle's point clouds: consecutive, a revolution long, stamped
+/// on the host's monotonic clock, holding the wall's returns.
+fn assert_clouds_published(v: &Vehicle) {
+    let out = Command::new(python())
+        .arg(support::root().join("scripts/examples/read_cloud.py"))
+        .args(["--service", &format!("{}/lidar/points", v.prefix), "--count", "2", "--timeout-s", "30"])
+        .output()
+        .expect("running read_cloud.py");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "read_cloud.py: {}\n{}", String::from_utf8_lossy(&out.stderr), text);
+    let clouds: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(clouds.len(), 2, "{text}");
+    assert!(clouds[1]["seq"].as_u64() > clouds[0]["seq"].as_u64(), "{text}");
+    for c in &clouds {
+        let ns = |k: &str| c[k].as_u64().unwrap() as f64;
+        let span_ms = (ns("end_time_ns") - ns("start_time_ns")) / 1e6;
+        assert!((50.0..=150.0).contains(&span_ms), "a revolution of {span_ms} ms: {c}");
+        let age_s = (ns("received_ns") - ns("end_time_ns")) / 1e9;
+        assert!((0.0..2.0).contains(&age_s), "received {age_s} s after its last firing: {c}");
+        assert!(c["points"].as_u64().unwrap() > 1000, "{c}");
+        // The wall (1.5 m high) rises above the ground band.
+        assert!(c["above_0_3_m"].as_u64().unwrap() > 50, "{c}");
+    }
+}
+
 /// The project's Python: `GLIDE_PYTHON`, else `.venv/bin/python`, able to import iceoryx2.
 fn python() -> PathBuf {
     let python = std::env::var_os("GLIDE_PYTHON")
@@ -266,7 +298,7 @@ fn the_python_pose_publisher_drives_the_shm_pose_input() {
     .unwrap();
     let log = dir.path().join("glide.log");
     let guard = run_simulated(&config, Some(&log), &[]);
-    let mut v = Vehicle { _dir: dir, config, log, guard, started: Instant::now() };
+    let mut v = Vehicle { _dir: dir, config, log, guard, started: Instant::now(), prefix: prefix.clone() };
     let s = v.until("the pose child waits for a pose", |s| alarm_text(s, "pose/quality").contains("no pose fix"));
     assert_eq!(s["panels"]["pose"]["source"], "shm");
     let mut publisher = Command::new(&python)

@@ -1,9 +1,10 @@
 //! Headers that travel in front of shared-memory payloads (iceoryx2 user headers).
 //!
-//! Both are `#[repr(C)]` with fixed-width fields and explicit padding, so a publisher in
-//! another language (iceoryx2's Python bindings, a vendor SDK in C) lays them out the same
-//! way. The iceoryx2 type names are the constants [`ImageHeader::TYPE_NAME`] and
-//! [`GridHeader::TYPE_NAME`]; a foreign publisher must register the same names.
+//! All are `#[repr(C)]` with fixed-width fields and explicit padding, so a peer in another
+//! language (iceoryx2's Python bindings, a vendor SDK in C) lays them out the same way. The
+//! iceoryx2 type names are the constants [`ImageHeader::TYPE_NAME`],
+//! [`GridHeader::TYPE_NAME`] and [`CloudHeader::TYPE_NAME`]; a foreign peer must register the
+//! same names.
 
 use crate::geometry::CellBox;
 
@@ -129,7 +130,73 @@ impl GridHeader {
     }
 }
 
-// With the `iceoryx2` feature the headers travel as iceoryx2 user headers. Safety: both are
+/// The header in front of one LiDAR revolution's points, each a [`CloudPoint`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[repr(C)]
+pub struct CloudHeader {
+    /// Increases by one per revolution published.
+    pub seq: u64,
+    /// The revolution's first firing, nanoseconds of the host's monotonic clock
+    /// (CLOCK_MONOTONIC).
+    pub start_time_ns: u64,
+    /// Its last firing, same clock.
+    pub end_time_ns: u64,
+    /// Points in the payload.
+    pub points: u32,
+    /// Bytes per point: `size_of::<CloudPoint>()` (16).
+    pub point_stride: u32,
+}
+
+impl CloudHeader {
+    /// The iceoryx2 type name of this header.
+    pub const TYPE_NAME: &'static str = "glide::CloudHeader";
+
+    /// Check that the header matches a payload of `len` bytes.
+    pub fn validate(&self, len: usize) -> Result<(), HeaderError> {
+        if self.point_stride as usize != std::mem::size_of::<CloudPoint>() {
+            return Err(HeaderError::BadPointStride(self.point_stride));
+        }
+        let expected = self.points as usize * self.point_stride as usize;
+        if expected != len {
+            return Err(HeaderError::LengthMismatch { expected, actual: len });
+        }
+        Ok(())
+    }
+}
+
+/// One return of a point cloud, motion-compensated into the fleet's ENU frame: 16 bytes,
+/// four little-endian `f32` on the hosts GLIDE runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct CloudPoint {
+    /// East of the fleet datum, metres.
+    pub x_m: f32,
+    /// North of the fleet datum, metres.
+    pub y_m: f32,
+    /// Above the vehicle's ground plane, metres.
+    pub z_m: f32,
+    /// When it was fired, microseconds after the header's `start_time_ns`.
+    pub dt_us: f32,
+}
+
+impl CloudPoint {
+    /// Its bytes as they travel.
+    pub fn to_bytes(self) -> [u8; 16] {
+        let mut b = [0u8; 16];
+        for (i, v) in [self.x_m, self.y_m, self.z_m, self.dt_us].into_iter().enumerate() {
+            b[i * 4..i * 4 + 4].copy_from_slice(&v.to_ne_bytes());
+        }
+        b
+    }
+
+    /// The point in `bytes` (16 of them).
+    pub fn from_bytes(bytes: &[u8; 16]) -> Self {
+        let f = |i: usize| f32::from_ne_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]);
+        Self { x_m: f(0), y_m: f(4), z_m: f(8), dt_us: f(12) }
+    }
+}
+
+// With the `iceoryx2` feature the headers travel as iceoryx2 user headers. Safety: all are
 // `repr(C)`, hold only plain integers and floats (no pointers, no heap), and their type names
 // are the fixed constants a foreign publisher registers.
 #[cfg(feature = "iceoryx2")]
@@ -143,6 +210,14 @@ unsafe impl iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend for Imag
 #[cfg(feature = "iceoryx2")]
 // SAFETY: see above; `CellBox` is `repr(C)` with four `u32`.
 unsafe impl iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend for GridHeader {
+    unsafe fn type_name() -> &'static str {
+        Self::TYPE_NAME
+    }
+}
+
+#[cfg(feature = "iceoryx2")]
+// SAFETY: see above; five plain integers.
+unsafe impl iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend for CloudHeader {
     unsafe fn type_name() -> &'static str {
         Self::TYPE_NAME
     }
@@ -173,6 +248,9 @@ pub enum HeaderError {
     /// The grid resolution is not a positive finite number.
     #[error("grid resolution must be positive and finite")]
     BadResolution,
+    /// A point cloud's points are not [`CloudPoint`]s.
+    #[error("point stride {0} is not the 16 bytes of a CloudPoint")]
+    BadPointStride(u32),
 }
 
 #[cfg(test)]
@@ -183,6 +261,18 @@ mod tests {
     fn layouts_are_fixed() {
         assert_eq!(std::mem::size_of::<ImageHeader>(), 32);
         assert_eq!(std::mem::size_of::<GridHeader>(), 56);
+        assert_eq!(std::mem::size_of::<CloudHeader>(), 32);
+        assert_eq!(std::mem::size_of::<CloudPoint>(), 16);
+    }
+
+    #[test]
+    fn cloud_header_validation() {
+        let h = CloudHeader { seq: 1, start_time_ns: 5, end_time_ns: 9, points: 3, point_stride: 16 };
+        assert_eq!(h.validate(48), Ok(()));
+        assert_eq!(h.validate(47), Err(HeaderError::LengthMismatch { expected: 48, actual: 47 }));
+        assert_eq!(CloudHeader { point_stride: 12, ..h }.validate(36), Err(HeaderError::BadPointStride(12)));
+        let p = CloudPoint { x_m: 1.5, y_m: -2.25, z_m: 0.5, dt_us: 99_000.0 };
+        assert_eq!(CloudPoint::from_bytes(&p.to_bytes()), p);
     }
 
     #[test]

@@ -12,20 +12,26 @@
 //! the latest fix and the gate's verdict.
 //!
 //! `lidar` runs `glide_lidar::LidarReceiver` on `[lidar] bind` and emits, per revolution,
-//! the window (to mapping and the brake's fallback) and the obstacle points (to the brake).
+//! the window (to mapping and the brake's fallback) and the obstacle points (to the brake),
+//! and publishes every return of the revolution as a point cloud on the iceoryx2 service
+//! `<shm.prefix>/<shm.cloud.name>` (`lidar/points`: a `CloudHeader` and 16-byte
+//! `CloudPoint`s, fleet ENU, stamped on CLOCK_MONOTONIC) for any other consumer on the host.
+//! A receiver thread that dies (its socket failed, or it panicked) fails the child with the
+//! cause, and the supervisor restarts it.
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use glide_lidar::{LidarConfig, LidarReceiver, PoseSink};
+use glide_lidar::{LidarConfig, LidarFrame, LidarReceiver, PoseSink};
+use glide_messages::shm::{CloudHeader, CloudPoint};
 use glide_params::Datum;
 use glide_pose::shell::{SourceHandle, StatsSnapshot};
 use glide_pose::{Motion, PoseFix, PoseGate, PoseSourceConfig, SourceKind};
 use glide_roles::ugv::UgvOutput;
 use glide_runtime::clock::monotonic_us;
-use glide_runtime::shm::{ShmConfig, ShmNode};
+use glide_runtime::shm::{CloudPublisher, ShmConfig, ShmNode};
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, PanelBoard, RestartType, Severity};
 use glide_sim_live::world::PacketSenses;
 use glide_sim_live::{SenseTargets, Senses};
@@ -95,6 +101,8 @@ pub(crate) fn plan(cfg: &VehicleConfig, hardware: Hardware, world: bool) -> Opti
         lidar: LidarChildSetup {
             cfg: cfg.lidar.clone(),
             resolution_m: cfg.mapping.resolution_m,
+            shm: cfg.shm.clone(),
+            vehicle: cfg.vehicle.name.clone(),
             bound: packets.then(|| targets.lidar.clone()),
         },
         packets: world_side,
@@ -381,6 +389,10 @@ pub(crate) struct LidarChildSetup {
     pub(crate) cfg: LidarConfig,
     /// The map's cell size, metres (the window's).
     pub(crate) resolution_m: f64,
+    /// `[shm]` (the point-cloud service).
+    pub(crate) shm: ShmConfig,
+    /// The vehicle's name (the iceoryx2 node's).
+    pub(crate) vehicle: String,
     /// Where the packet socket's address is published (for the simulated LiDAR).
     pub(crate) bound: Option<Arc<Mutex<Option<SocketAddr>>>>,
 }
@@ -392,6 +404,8 @@ struct LidarShellCounters {
     bad: Arc<AtomicU64>,
     revolutions: Arc<AtomicU64>,
     without_pose: Arc<AtomicU64>,
+    clouds: Arc<AtomicU64>,
+    clouds_failed: Arc<AtomicU64>,
 }
 
 /// The LiDAR child.
@@ -408,6 +422,8 @@ pub(crate) fn lidar_child(setup: LidarChildSetup, sink: SenseSink, poses: PoseSi
     .with_counter("bad", c.bad)
     .with_counter("revolutions", c.revolutions)
     .with_counter("revolutions_without_pose", c.without_pose)
+    .with_counter("clouds", c.clouds)
+    .with_counter("clouds_failed", c.clouds_failed)
 }
 
 struct LidarActor;
@@ -425,6 +441,8 @@ struct LidarState {
     timer: JoinHandle<()>,
     /// What the receiver had counted at the last look: packets, bad, revolutions, without pose.
     counted: [u64; 4],
+    /// The point-cloud publisher's node.
+    _node: ShmNode,
 }
 
 impl Actor for LidarActor {
@@ -437,20 +455,34 @@ impl Actor for LidarActor {
         let bind: SocketAddr = cfg.bind.parse()?;
         let calibration = cfg.load_calibration()?;
         let sink = args.sink.clone();
+        let shm = &args.setup.shm;
+        let node =
+            ShmNode::open(&format!("{}-lidar", args.setup.vehicle), Duration::from_millis(shm.cleanup_timeout_ms))?;
+        let cloud = CloudOut {
+            publisher: CloudPublisher::cloud(&node, shm)?,
+            seq: 0,
+            published: args.counters.clouds.clone(),
+            failed: args.counters.clouds_failed.clone(),
+        };
+        let service = cloud.publisher.service().to_owned();
+        let mut cloud = Some(cloud);
         let receiver = LidarReceiver::spawn(
             bind,
             calibration,
             cfg.settings(args.setup.resolution_m),
             monotonic_us,
-            move |window, points| {
+            move |frame: LidarFrame| {
+                if let Some(c) = &mut cloud {
+                    c.publish(&frame);
+                }
                 // The window first: the wiring derives coarse points from its cells for the
                 // brake; the revolution's own points then replace them.
-                sink(UgvOutput::Lidar(window));
-                sink(UgvOutput::LidarPoints(points));
+                sink(UgvOutput::Lidar(frame.window));
+                sink(UgvOutput::LidarPoints(frame.obstacles));
             },
         )
         .map_err(|e| format!("binding the LiDAR socket {bind}: {e}"))?;
-        tracing::info!(addr = %receiver.local_addr(), "lidar: VLP-32C packets");
+        tracing::info!(addr = %receiver.local_addr(), cloud = %service, "lidar: VLP-32C packets");
         *args.poses.lock().unwrap_or_else(|p| p.into_inner()) = Some(receiver.pose_sink());
         if let Some(slot) = &args.setup.bound {
             *slot.lock().unwrap_or_else(|p| p.into_inner()) = Some(receiver.local_addr());
@@ -464,7 +496,7 @@ impl Actor for LidarActor {
                 }
             }
         });
-        Ok(LidarState { args, receiver: Some(receiver), timer, counted: [0; 4] })
+        Ok(LidarState { args, receiver: Some(receiver), timer, counted: [0; 4], _node: node })
     }
 
     async fn post_stop(&self, _: ActorRef<()>, st: &mut LidarState) -> Result<(), ActorProcessingErr> {
@@ -477,7 +509,11 @@ impl Actor for LidarActor {
     }
 
     async fn handle(&self, _: ActorRef<()>, _: (), st: &mut LidarState) -> Result<(), ActorProcessingErr> {
-        let Some(r) = &st.receiver else { return Ok(()) };
+        let Some(r) = &mut st.receiver else { return Ok(()) };
+        if let Some(failure) = r.failure() {
+            st.receiver = None;
+            return Err(failure.into());
+        }
         let c = r.counters();
         let bad: u64 = c.bad_packets.iter().map(|b| b.load(Ordering::Relaxed)).sum();
         let now = [
@@ -493,6 +529,67 @@ impl Actor for LidarActor {
         st.counted = now;
         Ok(())
     }
+}
+
+/// The point-cloud side of the LiDAR child, on the receiver's thread.
+struct CloudOut {
+    publisher: CloudPublisher,
+    seq: u64,
+    published: Arc<AtomicU64>,
+    failed: Arc<AtomicU64>,
+}
+
+impl CloudOut {
+    /// Publish every return of `frame`; a failure is counted and logged, never fatal (the
+    /// cloud is for other consumers, the vehicle drives on the window and points).
+    fn publish(&mut self, frame: &LidarFrame) {
+        let header = |points: usize| CloudHeader {
+            seq: self.seq + 1,
+            start_time_ns: vehicle_us_to_monotonic_ns(frame.start_us),
+            end_time_ns: vehicle_us_to_monotonic_ns(frame.end_us),
+            points: u32::try_from(points).unwrap_or(u32::MAX),
+            point_stride: std::mem::size_of::<CloudPoint>() as u32,
+        };
+        let n = frame.points.len();
+        let sent = self.publisher.loan(header(n), n * std::mem::size_of::<CloudPoint>()).and_then(|mut loan| {
+            for (bytes, p) in loan.payload_mut().chunks_exact_mut(16).zip(&frame.points) {
+                let point = CloudPoint {
+                    x_m: p.x as f32,
+                    y_m: p.y as f32,
+                    z_m: p.z as f32,
+                    dt_us: (p.time_us - frame.start_us) as f32,
+                };
+                for (dst, src) in bytes.iter_mut().zip(point.to_bytes()) {
+                    dst.write(src);
+                }
+            }
+            // SAFETY: the loop wrote all `n` points of 16 bytes: the whole loan.
+            unsafe { loan.assume_written() }.send()
+        });
+        match sent {
+            Ok(_) => {
+                self.seq += 1;
+                self.published.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(e) => {
+                // One line for the first failure and then one in a hundred.
+                if self.failed.fetch_add(1, Ordering::Relaxed).is_multiple_of(100) {
+                    tracing::warn!(error = %e, points = n, "lidar: the point cloud was not published");
+                }
+            }
+        }
+    }
+}
+
+/// `t_us` of the vehicle clock ([`monotonic_us`]) as nanoseconds of CLOCK_MONOTONIC, the
+/// host-wide clock other processes share.
+fn vehicle_us_to_monotonic_ns(t_us: f64) -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    let now_ns = ts.tv_sec as f64 * 1e9 + ts.tv_nsec as f64;
+    let ago_ns = (monotonic_us() as f64 - t_us) * 1e3;
+    (now_ns - ago_ns).max(0.0) as u64
 }
 
 #[cfg(test)]

@@ -49,4 +49,4 @@ pub use pipeline::{LidarFrame, LidarPipeline, PipelineCounters, PipelineSettings
 pub use points::SensorPoint;
 pub use pose::{Mount, PoseHistory};
 #[cfg(feature = "shell")]
-pub use shell::{LidarCounters, LidarReceiver, PoseSink};
+pub use shell::{LidarCounters, LidarReceiver, PoseSink, ReceiverFailure};

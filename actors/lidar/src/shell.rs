@@ -1,10 +1,12 @@
 //! The UDP receiver: a socket on its own thread feeding the [`LidarPipeline`], handing each
-//! revolution's window and obstacle points to a callback.
+//! revolution's [`LidarFrame`] to a callback.
 //!
 //! A plain std socket and one thread, not tokio: the work per packet is a few microseconds
 //! of decoding and the socket blocks between packets, so the receiver waits on the kernel,
 //! never polls. Poses come in over a channel drained before each packet. Dropping the
 //! receiver (or [`LidarReceiver::stop`]) wakes the thread with an empty datagram and joins it.
+//! A thread that ends by itself — the socket failed, or the callback panicked — is seen by
+//! [`LidarReceiver::failure`], which says why, so the owner can fail and be restarted.
 
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
@@ -14,13 +16,11 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use glide_emergency_brake::ObstaclePoints;
-use glide_mapping::LidarWindow;
 use glide_messages::Pose2;
 
 use crate::calibration::Calibration;
 use crate::packet::{PacketErrorKind, PACKET_LEN};
-use crate::pipeline::{LidarPipeline, PipelineSettings};
+use crate::pipeline::{LidarFrame, LidarPipeline, PipelineSettings};
 
 /// The receiver's counters, readable from any thread while it runs.
 #[derive(Debug, Default)]
@@ -61,7 +61,18 @@ pub struct LidarReceiver {
     counters: Arc<LidarCounters>,
     poses: PoseSink,
     stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    thread: Option<JoinHandle<Result<(), String>>>,
+}
+
+/// Why a receiver thread ended by itself.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ReceiverFailure {
+    /// The socket failed.
+    #[error("the LiDAR socket failed: {0}")]
+    Socket(String),
+    /// The thread panicked (in the pipeline or the frame callback).
+    #[error("the LiDAR receiver thread panicked: {0}")]
+    Panicked(String),
 }
 
 impl LidarReceiver {
@@ -77,7 +88,7 @@ impl LidarReceiver {
     ) -> io::Result<Self>
     where
         C: Fn() -> u64 + Send + 'static,
-        F: Fn(LidarWindow, ObstaclePoints) + Send + 'static,
+        F: FnMut(LidarFrame) + Send + 'static,
     {
         let socket = UdpSocket::bind(bind)?;
         // A backstop for a lost wake-up datagram; packets arrive every 0.7 ms.
@@ -109,6 +120,26 @@ impl LidarReceiver {
     /// Where to send the vehicle's poses.
     pub fn pose_sink(&self) -> PoseSink {
         self.poses.clone()
+    }
+
+    /// Why the thread has ended, if it ended by itself (not asked to stop): the socket's
+    /// error, or the panic's message. Once it has answered, the receiver is stopped.
+    pub fn failure(&mut self) -> Option<ReceiverFailure> {
+        if !self.thread.as_ref().is_some_and(JoinHandle::is_finished) {
+            return None;
+        }
+        let joined = self.thread.take()?.join();
+        Some(match joined {
+            Ok(Err(e)) => ReceiverFailure::Socket(e),
+            Ok(Ok(())) => ReceiverFailure::Socket("the receive loop ended".into()),
+            Err(panic) => ReceiverFailure::Panicked(
+                panic
+                    .downcast_ref::<&str>()
+                    .map(|s| (*s).to_owned())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a non-text panic payload".into()),
+            ),
+        })
     }
 
     /// Stop the thread and wait for it.
@@ -144,12 +175,13 @@ fn run<C, F>(
     mut pipeline: LidarPipeline,
     poses: Receiver<(u64, Pose2)>,
     clock: C,
-    on_frame: F,
+    mut on_frame: F,
     counters: &LidarCounters,
     stop: &AtomicBool,
-) where
+) -> Result<(), String>
+where
     C: Fn() -> u64,
-    F: Fn(LidarWindow, ObstaclePoints),
+    F: FnMut(LidarFrame),
 {
     // One byte more than a packet, so an oversized datagram reads as the wrong length.
     let mut buf = [0u8; PACKET_LEN + 1];
@@ -164,7 +196,8 @@ fn run<C, F>(
             {
                 continue
             }
-            Err(_) => break,
+            Err(_) if stop.load(Ordering::SeqCst) => break,
+            Err(e) => return Err(e.to_string()),
         };
         if stop.load(Ordering::SeqCst) {
             break;
@@ -177,7 +210,7 @@ fn run<C, F>(
         match pipeline.on_packet(&buf[..n], arrival) {
             Ok(Some(frame)) => {
                 counters.revolutions.fetch_add(1, Ordering::Relaxed);
-                on_frame(frame.window, frame.obstacles);
+                on_frame(frame);
             }
             Ok(None) => {}
             Err(e) => {
@@ -186,4 +219,5 @@ fn run<C, F>(
         }
         counters.revolutions_without_pose.store(pipeline.counters().revolutions_without_pose, Ordering::Relaxed);
     }
+    Ok(())
 }

@@ -74,6 +74,22 @@ impl SliceServiceConfig {
         }
     }
 
+    /// The LiDAR point-cloud service: one VLP-32C revolution of dual returns (about 120 000
+    /// points of 16 bytes), two subscribers each queueing 2 and holding 1: 7 clouds, 13.4 MB.
+    pub fn lidar_cloud() -> Self {
+        Self {
+            name: "lidar/points".into(),
+            max_payload_bytes: 120_000 * 16,
+            subscriber_buffer: 2,
+            subscriber_max_borrowed: 1,
+            history: 0,
+            max_loans: 1,
+            max_subscribers: 2,
+            max_publishers: 1,
+            max_nodes: 4,
+        }
+    }
+
     /// Samples in one publisher's data segment.
     pub fn samples_per_publisher(&self) -> usize {
         self.max_subscribers * (self.subscriber_buffer + self.subscriber_max_borrowed) + self.history + self.max_loans
@@ -116,6 +132,8 @@ pub struct ShmConfig {
     pub camera: SliceServiceConfig,
     /// Occupancy-grid windows (`GridHeader` + cells).
     pub grid: SliceServiceConfig,
+    /// LiDAR point clouds (`CloudHeader` + points).
+    pub cloud: SliceServiceConfig,
     /// The longest a subscriber waits for a sample before reporting a timeout, milliseconds.
     pub receive_timeout_ms: u64,
     /// How long start-up waits for another process that is already cleaning a dead node's
@@ -141,6 +159,7 @@ impl Default for ShmConfig {
             prefix: Self::prefix_for("glide", "ugv"),
             camera: SliceServiceConfig::camera_frames(),
             grid: SliceServiceConfig::planning_grid(),
+            cloud: SliceServiceConfig::lidar_cloud(),
             receive_timeout_ms: 1000,
             cleanup_timeout_ms: 500,
         }
@@ -152,10 +171,17 @@ impl Validate for ShmConfig {
         v.check("prefix", valid_name_part(&self.prefix), "must be non-empty `/`-separated words without spaces");
         v.section("camera", &self.camera);
         v.section("grid", &self.grid);
+        v.section("cloud", &self.cloud);
         v.check("grid.name", self.grid.name != self.camera.name, "must differ from camera.name");
         v.check(
+            "cloud.name",
+            self.cloud.name != self.camera.name && self.cloud.name != self.grid.name,
+            "must differ from camera.name and grid.name",
+        );
+        let longest = [&self.camera, &self.grid, &self.cloud].map(|s| self.service_name(s).len()).into_iter().max();
+        v.check(
             "prefix",
-            self.service_name(&self.camera).len().max(self.service_name(&self.grid).len()) <= MAX_SERVICE_NAME_LEN,
+            longest.unwrap_or(0) <= MAX_SERVICE_NAME_LEN,
             format!("service names must fit {MAX_SERVICE_NAME_LEN} bytes"),
         );
         v.check("receive_timeout_ms", self.receive_timeout_ms > 0, "must be at least 1");
@@ -194,10 +220,12 @@ mod tests {
         let mut c = ShmConfig { prefix: "glide//x".into(), ..ShmConfig::default() };
         c.camera.subscriber_buffer = 0;
         c.grid.name = c.camera.name.clone();
+        c.cloud.name = c.grid.name.clone();
         let p = problems(&c);
         assert!(p.contains(&"prefix".to_string()));
         assert!(p.contains(&"camera.subscriber_buffer".to_string()));
         assert!(p.contains(&"grid.name".to_string()));
+        assert!(p.contains(&"cloud.name".to_string()));
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Zero-copy on-host transport over iceoryx2 shared memory.
 //!
-//! Camera frames ([`image`]) and occupancy-grid windows ([`grid`]) are `header + bytes`
+//! Camera frames ([`image`]), occupancy-grid windows ([`grid`]) and LiDAR point clouds
+//! ([`cloud`]) are `header + bytes`
 //! samples: the producer loans memory in the publisher's segment, writes into it and sends;
 //! subscribers — in this process, another process, or another language — read the very same
 //! bytes. Every data service has an event service of the same name that the publisher
@@ -19,6 +20,7 @@
 //! the event service of the same name.
 
 pub mod channel;
+pub mod cloud;
 pub mod config;
 pub mod error;
 pub mod grid;
@@ -29,6 +31,7 @@ pub mod node;
 pub use channel::{
     AsyncSliceSubscriber, Received, ShmHeader, SliceLoan, SlicePublisher, SliceSubscriber, WrittenSample,
 };
+pub use cloud::{CloudPublisher, CloudSample, CloudSubscriber};
 pub use config::{ShmConfig, SliceServiceConfig};
 pub use error::{ShmNodeError, ShmOpenError, ShmReceiveError, ShmSendError};
 pub use grid::{GridPublisher, GridSample, GridSubscriber};
