@@ -2,9 +2,9 @@
 //! pose-quality gate on motion) and the `lidar` child (the VLP-32C receiver), both feeding
 //! the role's wiring like the simulated world's direct senses do.
 //!
-//! `pose` runs `[pose_source]` (`nmea-udp`, `nmea-serial` or `shm`; under `--simulate` with
-//! `[live] senses = "packets"`, `simulated` means NMEA over UDP from the simulated receiver)
-//! and hands every fix to the LiDAR's deskew. It steps `glide_pose::PoseGate` on every fix
+//! `pose` runs `[pose_source]` (`nmea-udp`, `nmea-serial`, `shm` or `ros-odometry`; under
+//! `--simulate` with `[live] senses = "packets"`, `simulated` means NMEA over UDP from the
+//! simulated receiver) and hands every fix to the LiDAR's deskew. It steps `glide_pose::PoseGate` on every fix
 //! and every [`GATE_PERIOD`]: while the gate holds, no pose reaches the wiring, so the
 //! emergency brake — which brakes every command on a pose older than its
 //! `max_evidence_age_s` — brakes and holds the cart, and the alarm [`POSE_ALARM`] (critical)
@@ -39,6 +39,9 @@ use ractor::{Actor, ActorProcessingErr, ActorRef};
 use tokio::task::JoinHandle;
 
 use crate::config::VehicleConfig;
+
+#[path = "ros_pose.rs"]
+mod ros_pose;
 
 /// The pose child's name (`ugv/pose`).
 pub(crate) const POSE_CHILD: &str = "pose";
@@ -235,6 +238,7 @@ impl Actor for PoseActor {
                 node = Some(n);
                 Some(s)
             }
+            SourceKind::RosOdometry => Some(ros_pose::spawn(cfg, on_fix).await?),
             SourceKind::Simulated => {
                 no_source = Some("no pose source: [pose_source] kind = \"simulated\" on real hardware".to_owned());
                 None

@@ -10,6 +10,10 @@
 //! * An iceoryx2 pose service ([`sample::PoseSample`], a fixed `repr(C)` layout) that any
 //!   external localiser on the host publishes into — a LiDAR-inertial odometry, an EKF, a
 //!   vendor INS driver, in any language.
+//! * `nav_msgs/msg/Odometry` of a ROS 2 localisation stack over rmw_zenoh ([`ros`]): the
+//!   CDR decoder, the rmw_zenoh key expression and the conversion of the stack's frame to
+//!   the fleet's; the Zenoh subscriber is the link crate's, the shell's thread
+//!   ([`shell::ros`]) takes its payloads.
 //!
 //! [`gate::PoseGate`] decides from the latest fix and the time whether the vehicle may drive
 //! ([`gate::Motion`]), with a typed, operator-readable reason when it may not.
@@ -30,11 +34,12 @@ pub mod gate;
 pub mod lines;
 pub mod nmea;
 pub mod quality;
+pub mod ros;
 pub mod sample;
 #[cfg(feature = "shell")]
 pub mod shell;
 
-pub use config::{AntennaOffset, HeadingSource, PoseSourceConfig, SourceKind};
+pub use config::{AntennaOffset, FrameOffset, HeadingSource, PoseSourceConfig, SourceKind};
 pub use enu::FleetEnu;
 pub use fix::{HeadingOrigin, PoseFix};
 pub use fuse::{PoseSourceCore, SourceCounters};

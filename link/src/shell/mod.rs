@@ -12,6 +12,8 @@
 //! * [`ZenohLink`]: the [`Link`](glide_runtime::link::Link); one task per vehicle owns the
 //!   [`Endpoint`](crate::Endpoint) and carries out what it returns.
 //! * [`report`]: the operator view in `glide status`.
+//! * [`raw`]: raw subscriptions (payload bytes to a callback) on a session apart from the
+//!   link's, for non-fleet data such as a ROS 2 stack's topics.
 //!
 //! Every frame is put with congestion control `Drop` (a stalled transport drops, it never
 //! blocks or closes): end-to-end delivery is the core's job, so Zenoh's own reliability is
@@ -23,6 +25,7 @@ mod error;
 mod fanout;
 pub mod keyexpr;
 mod link;
+pub mod raw;
 pub mod report;
 pub mod routes;
 pub mod session;
@@ -34,6 +37,7 @@ mod wire;
 pub use config::{LinkConfig, LinkKind};
 pub use error::ShellError;
 pub use link::{ZenohLink, PANEL};
+pub use raw::{RawSample, RawSession, RawSubscriber};
 pub use report::LinkReport;
 pub use routes::Routes;
 pub use setup::ShellSetup;

@@ -6,6 +6,8 @@
 //! * [`serial::spawn_nmea_serial`]: NMEA on a serial device (the `serialport` crate,
 //!   without libudev).
 //! * [`shm::spawn_shm_pose`]: [`crate::PoseSample`]s on the iceoryx2 pose service.
+//! * [`ros::spawn_ros_odometry`]: `nav_msgs/msg/Odometry` payloads from a channel that a
+//!   Zenoh subscriber (the link crate's) fills.
 //!
 //! Fixes carry the vehicle clock (`glide_runtime::clock::monotonic_us`): the NMEA sources
 //! stamp each line on receipt; the pose service's samples, stamped by their publisher in
@@ -13,6 +15,7 @@
 //! one read timeout).
 
 mod nmea_stream;
+pub mod ros;
 pub mod serial;
 pub mod shm;
 pub mod stats;

@@ -4,6 +4,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::fuse::SourceCounters;
 use crate::nmea::BadCounts;
+use crate::ros::RosCounts;
 
 /// Counters a source thread updates and any thread reads.
 #[derive(Debug, Default)]
@@ -15,6 +16,7 @@ pub struct SourceStats {
     samples: AtomicU64,
     rejected_samples: AtomicU64,
     io_errors: AtomicU64,
+    ros: [AtomicU64; 6],
 }
 
 /// A reading of [`SourceStats`].
@@ -22,12 +24,17 @@ pub struct SourceStats {
 pub struct StatsSnapshot {
     /// NMEA: the core's counters (sentences, rejected lines by reason, fixes).
     pub nmea: SourceCounters,
-    /// Pose service: samples received.
+    /// Pose service: samples received; ros-odometry: payloads received.
     pub samples: u64,
-    /// Pose service: samples dropped (unknown quality, non-finite values).
+    /// Pose service and ros-odometry: samples dropped (unknown quality, non-finite values,
+    /// undecodable payloads).
     pub rejected_samples: u64,
-    /// Read errors the thread carried on after.
+    /// Read errors the thread carried on after (ros-odometry: payloads dropped because the
+    /// source's queue was full).
     pub io_errors: u64,
+    /// ros-odometry: payloads dropped by reason (`payloads` and `fixes` are in `samples`
+    /// and `nmea.fixes`).
+    pub ros: RosCounts,
 }
 
 impl SourceStats {
@@ -63,6 +70,15 @@ impl SourceStats {
         }
     }
 
+    /// Publish the ros-odometry core's drop counters.
+    pub fn store_ros(&self, c: &RosCounts) {
+        let values =
+            [c.truncated, c.bad_encapsulation, c.bad_string, c.bad_stamp, c.not_finite, c.degenerate_quaternion];
+        for (slot, v) in self.ros.iter().zip(values) {
+            slot.store(v, Ordering::Relaxed);
+        }
+    }
+
     /// Count a read error.
     pub fn count_io_error(&self) {
         self.io_errors.fetch_add(1, Ordering::Relaxed);
@@ -92,6 +108,16 @@ impl SourceStats {
             samples: l(&self.samples),
             rejected_samples: l(&self.rejected_samples),
             io_errors: l(&self.io_errors),
+            ros: RosCounts {
+                payloads: l(&self.samples),
+                fixes: l(&self.fixes),
+                truncated: l(&self.ros[0]),
+                bad_encapsulation: l(&self.ros[1]),
+                bad_string: l(&self.ros[2]),
+                bad_stamp: l(&self.ros[3]),
+                not_finite: l(&self.ros[4]),
+                degenerate_quaternion: l(&self.ros[5]),
+            },
         }
     }
 }
