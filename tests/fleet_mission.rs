@@ -1,9 +1,9 @@
-//! The whole fleet live: `glide fleet --simulate` on the line-barrier scene starts the three
-//! vehicles as their own processes, the searcher's survey finds the victim with the real
+//! The whole fleet live: `glide fleet --simulate` on the two-victim world starts the three
+//! vehicles as their own processes, the searcher's survey finds both victims with the real
 //! detector on its rendered camera, the scout maps ahead of the ground vehicle over the
-//! link, and the ground vehicle drives there; with `--chaos` the same under a killed
-//! detector, a cut link and a killed scout process; `glide fleet stop` mid-mission holds
-//! every vehicle before it stops them. One fleet at a time (each is three vehicle processes
+//! link, and the ground vehicle drives to both; on the line-barrier scene with `--chaos` the
+//! same under a killed detector, a cut link and a killed scout process; `glide fleet stop`
+//! mid-mission holds every vehicle before it stops them. One fleet at a time (each is three vehicle processes
 //! on this host's cores).
 
 use std::path::{Path, PathBuf};
@@ -17,17 +17,20 @@ mod support;
 use support::root;
 
 /// Liveness deadline of one fleet run: generous, never a speed assertion (the mission takes
-/// about two minutes on a quiet 2-core machine).
+/// about three minutes on a quiet 2-core machine).
 const DEADLINE: Duration = Duration::from_secs(900);
 
 /// One fleet at a time.
 static ONE_FLEET: Mutex<()> = Mutex::new(());
 
-fn fleet(out: &Path, extra: &[&str]) -> Child {
+const LINE_BARRIER: &str = "config/worlds/linear-barrier.toml";
+const TWO_VICTIMS: &str = "config/worlds/two-victims.toml";
+
+fn fleet(world: &str, out: &Path, extra: &[&str]) -> Child {
     assert!(root().join("models/squares-640.onnx").is_file(), "run scripts/setup");
     Command::new(env!("CARGO_BIN_EXE_glide"))
         .current_dir(root())
-        .args(["fleet", "--simulate", "--world", "config/worlds/linear-barrier.toml", "--timeout-s", "600"])
+        .args(["fleet", "--simulate", "--world", world, "--timeout-s", "600"])
         .arg("--out")
         .arg(out)
         .args(extra)
@@ -84,18 +87,21 @@ fn assert_held_and_stopped(s: &Value, out: &Path) {
 }
 
 #[test]
-fn the_fleet_finds_the_victim_and_drives_there_without_touching_an_obstacle() {
+fn the_fleet_finds_both_victims_and_drives_to_each_without_touching_an_obstacle() {
     let _one = ONE_FLEET.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let (status, s) = finish(fleet(&out, &[]), &out);
+    let (status, s) = finish(fleet(TWO_VICTIMS, &out, &[]), &out);
     eprintln!("{}", std::fs::read_to_string(out.with_extension("out")).unwrap_or_default());
     assert!(status.success(), "{s}\n{}", output(&out));
     assert_eq!(s["verdict"], "succeeded", "{s}");
     assert_eq!(s["collisions"], 0, "{s}");
+    assert_eq!(s["victims"], 2, "{s}");
+    assert_eq!(s["reached_s"].as_array().map(Vec::len), Some(2), "both victims reached: {s}");
+    assert!(s["detections"].as_array().is_some_and(|d| d.len() >= 2), "both victims detected: {s}");
     let error = s["max_detection_error_m"].as_f64().unwrap();
-    assert!(error < 1.0, "the victim georeferenced {error:.2} m from the truth: {s}");
-    assert!(s["victims_sent"].as_u64().unwrap() >= 1, "{s}");
+    assert!(error < 1.0, "a victim georeferenced {error:.2} m from the truth: {s}");
+    assert!(s["victims_sent"].as_u64().unwrap() >= 2, "{s}");
     assert_eq!(s["victims_sent"], s["victims_received"], "every detection reached the ground vehicle once: {s}");
     assert!(s["obstacles_received"].as_u64().unwrap() > 0, "the scout's reports reached the map: {s}");
     assert_eq!(s["obstacles_sent"], s["obstacles_received"], "{s}");
@@ -109,7 +115,7 @@ fn with_faults_injected_the_fleet_still_reaches_the_victim_and_loses_nothing() {
     let _one = ONE_FLEET.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let (status, s) = finish(fleet(&out, &["--chaos"]), &out);
+    let (status, s) = finish(fleet(LINE_BARRIER, &out, &["--chaos"]), &out);
     eprintln!("{}", std::fs::read_to_string(out.with_extension("out")).unwrap_or_default());
     assert!(status.success(), "{s}\n{}", output(&out));
     assert_eq!(s["verdict"], "succeeded", "{s}");
@@ -130,7 +136,7 @@ fn fleet_stop_mid_mission_holds_every_vehicle_and_stops_them() {
     let _one = ONE_FLEET.lock().unwrap_or_else(|p| p.into_inner());
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let child = fleet(&out, &[]);
+    let child = fleet(LINE_BARRIER, &out, &[]);
     // Wait until the ground vehicle has a plan (it is driving to the victim).
     let socket = out.join("rt/glide.ugv.sock");
     let end = Instant::now() + DEADLINE;
