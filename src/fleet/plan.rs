@@ -113,7 +113,16 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
     };
 
     let mut ugv = common("ugv", ugv_port, [ugv_to_search, scout_port]);
-    ugv.extend(["live.announce_victims=false".into(), format!("scout_tasking.altitude_m={}", opts.scout_altitude_m)]);
+    ugv.extend([
+        "live.announce_victims=false".into(),
+        format!("scout_tasking.altitude_m={}", opts.scout_altitude_m),
+        // The cart's own senses as on the vehicle: the simulated receiver's NMEA and the
+        // simulated VLP-32C's packets over UDP into the real pose source and LiDAR driver,
+        // each on a port of its own choosing (the world learns it).
+        "live.senses=\"packets\"".into(),
+        "pose_source.bind=\"127.0.0.1:0\"".into(),
+        "lidar.bind=\"127.0.0.1:0\"".into(),
+    ]);
 
     let mut search = common("uav-search", search_port, [search_to_ugv, scout_port]);
     search.extend(camera.clone());
@@ -231,6 +240,7 @@ mod tests {
         assert_eq!(cfgs[0].link.connect, ["tcp/127.0.0.1:1005", "tcp/127.0.0.1:1003"]);
         assert_eq!(cfgs[2].link.connect, ["tcp/127.0.0.1:1001", "tcp/127.0.0.1:1002"]);
         assert!(!cfgs[0].live.announce_victims, "the ground vehicle learns victims from the search");
+        assert_eq!(cfgs[0].live.senses, glide_sim_live::Senses::Packets, "the cart's own pose source and LiDAR run");
         assert!(cfgs[1].autopilot.mission.enabled && !cfgs[1].autopilot.offboard.enabled);
         assert!(cfgs[1].detection.enabled && cfgs[2].detection.enabled);
         assert_eq!((cfgs[1].camera.width, cfgs[1].camera.height), (640, 360));
