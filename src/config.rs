@@ -350,6 +350,7 @@ mod tests {
             let shm = ShmConfig { prefix: format!("glide/glide/{}", cfg.vehicle.name), ..ShmConfig::default() };
             assert_eq!(cfg.shm, shm, "{file}");
             assert_eq!(cfg.live.start, glide_sim_live::LiveConfig::default().start);
+            assert_eq!(cfg.live.battery, glide_autopilot::sim::SimBatteryConfig::default(), "{file}");
             let classes = match role {
                 Role::UavScout => glide_detection::obstacle_classes(),
                 _ => glide_detection::victim_classes(),
@@ -488,6 +489,18 @@ mod tests {
             VehicleConfig::parse(&format!("{ugv}[live.fix_drop]\nafter_m = 1.0\nfor_s = 1.0\nquality = \"single\"\n"))
                 .unwrap_err();
         assert_eq!(e.key_path, "live.fix_drop", "a receiver's report: packets only");
+    }
+
+    #[test]
+    fn the_simulated_battery_is_validated_where_it_is_written() {
+        let uav = "[vehicle]\nname = \"uav-scout\"\n";
+        let cfg = VehicleConfig::parse(&format!("{uav}[live.battery]\ninitial_percent = 30.0\n")).unwrap();
+        assert_eq!(cfg.live.battery.initial_percent, 30.0);
+        assert_eq!(cfg.live.battery.capacity_mah, glide_autopilot::sim::SimBatteryConfig::default().capacity_mah);
+        let e = VehicleConfig::parse(&format!("{uav}[live.battery]\ncritical_percent = 4.0\n")).unwrap_err();
+        assert_eq!((e.key_path.as_str(), e.line), ("live.battery.emergency_percent", Some(3)));
+        let e = VehicleConfig::parse(&format!("{uav}[live.battery]\ncells = 0\n")).unwrap_err();
+        assert_eq!(e.key_path, "live.battery.cells");
     }
 
     #[test]

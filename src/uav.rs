@@ -22,7 +22,7 @@ use ractor::{Actor, ActorProcessingErr, ActorRef};
 use tokio::task::JoinHandle;
 
 use glide_autopilot::clock::monotonic_us;
-use glide_autopilot::{MissionPhase, OffboardPhase};
+use glide_autopilot::{MissionPhase, OffboardPhase, ReturnState};
 use glide_heartbeat::{StateBoard, StateSnapshot};
 use glide_messages::wire::VehicleMode;
 use glide_messages::Pose2;
@@ -110,7 +110,7 @@ pub(crate) fn children(
             cfg.fleet.datum,
             (live.start, live.airborne_m),
             system_id,
-            gnss,
+            (gnss, live.battery.clone()),
             tap.clone(),
         );
         children.push(px4);
@@ -291,9 +291,23 @@ impl Actor for TasksActor {
     }
 }
 
+/// The mode the heartbeat reports for the autopilot's offboard and mission phases and its
+/// low-battery return (`[autopilot.battery]`). A UAV sent home on a low battery (or
+/// grounded by one) is in its safe state for its peers: it flies no more tasks, whatever
+/// the offboard or mission phase still says.
+fn vehicle_mode(offboard: OffboardPhase, mission: MissionPhase, battery: ReturnState) -> VehicleMode {
+    match (offboard, mission, battery) {
+        (_, _, ReturnState::Commanding | ReturnState::Returning | ReturnState::LowOnGround) => VehicleMode::SafeState,
+        (OffboardPhase::Active, _, _) | (_, MissionPhase::Flying, _) => VehicleMode::Autonomous,
+        (OffboardPhase::Released, _, _) | (_, MissionPhase::Released, _) => VehicleMode::Manual,
+        _ => VehicleMode::Standby,
+    }
+}
+
 /// `state`: the vehicle state the heartbeat sends, from the autopilot's telemetry (pose at
-/// now, velocity from successive positions, mode from the offboard or mission phase). Nothing is
-/// written while the telemetry cannot answer (no link yet, too old to extrapolate).
+/// now, velocity from successive positions, mode from the offboard or mission phase and the
+/// battery, [`vehicle_mode`]). Nothing is written while the telemetry cannot answer (no link
+/// yet, too old to extrapolate).
 fn state_child(handle: AutopilotHandle, board: StateBoard) -> ChildSpec {
     ChildSpec::new(STATE_CHILD, RestartType::Permanent, move |_ctx| Ok((StateActor, (handle.clone(), board.clone()))))
 }
@@ -324,11 +338,9 @@ impl Actor for StateActor {
                 };
                 last = Some((now, at));
                 let (_, _, yaw) = p.attitude.euler_angles();
-                let mode = match handle.inspect(|c| (c.offboard().phase(), c.mission().phase())) {
-                    (OffboardPhase::Active, _) | (_, MissionPhase::Flying) => VehicleMode::Autonomous,
-                    (OffboardPhase::Released, _) | (_, MissionPhase::Released) => VehicleMode::Manual,
-                    _ => VehicleMode::Standby,
-                };
+                let (offboard, mission, battery) =
+                    handle.inspect(|c| (c.offboard().phase(), c.mission().phase(), c.battery().state()));
+                let mode = vehicle_mode(offboard, mission, battery);
                 board.set(StateSnapshot {
                     pose: Pose2::new(at.x, at.y, yaw),
                     altitude_m: p.height_above_ground_m as f32,
@@ -355,6 +367,20 @@ mod tests {
 
     /// Liveness deadline on the real clock (UDP between the bridge and the simulated PX4).
     const DEADLINE: Duration = Duration::from_secs(30);
+
+    #[test]
+    fn a_low_battery_is_the_safe_state_whatever_the_flight_phase() {
+        let (active, flying) = (OffboardPhase::Active, MissionPhase::Flying);
+        let waiting = (OffboardPhase::Waiting, MissionPhase::Waiting);
+        assert_eq!(vehicle_mode(active, MissionPhase::Waiting, ReturnState::Normal), VehicleMode::Autonomous);
+        assert_eq!(vehicle_mode(OffboardPhase::Waiting, flying, ReturnState::Dipping), VehicleMode::Autonomous);
+        assert_eq!(vehicle_mode(waiting.0, waiting.1, ReturnState::Normal), VehicleMode::Standby);
+        assert_eq!(vehicle_mode(OffboardPhase::Released, waiting.1, ReturnState::Normal), VehicleMode::Manual);
+        for low in [ReturnState::Commanding, ReturnState::Returning, ReturnState::LowOnGround] {
+            assert_eq!(vehicle_mode(active, flying, low), VehicleMode::SafeState);
+            assert_eq!(vehicle_mode(OffboardPhase::Released, MissionPhase::Released, low), VehicleMode::SafeState);
+        }
+    }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn the_simulated_uav_reports_where_its_px4_is() {

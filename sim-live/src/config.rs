@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use glide_autopilot::sim::SimBatteryConfig;
 use glide_pose::FixQuality;
 use glide_runtime::config::{Validate, Validator};
 use glide_sim::world::{StartEntry, VictimEntry, WorldFile};
@@ -92,6 +93,9 @@ pub struct LiveConfig {
     pub obstacle_height_m: f64,
     /// UGV, `senses = "packets"`: an obstacle that appears in front of the cart (none by default).
     pub pop_up: Option<PopUp>,
+    /// UAVs: the simulated PX4's flight battery and its battery failsafe thresholds
+    /// (`[live.battery]`).
+    pub battery: SimBatteryConfig,
 }
 
 impl Default for LiveConfig {
@@ -116,6 +120,7 @@ impl Default for LiveConfig {
             fix_drop: None,
             obstacle_height_m: 1.5,
             pop_up: None,
+            battery: SimBatteryConfig::default(),
         }
     }
 }
@@ -173,6 +178,7 @@ impl Validate for LiveConfig {
             v.range("pop_up.length_m", p.length_m, 0.05, 50.0);
             v.range("pop_up.width_m", p.width_m, 0.05, 50.0);
         }
+        v.section("battery", &self.battery);
         let packets = self.senses == Senses::Packets;
         v.check(
             "fix_drop",

@@ -9,7 +9,7 @@ use std::net::{Ipv4Addr, SocketAddr};
 use std::time::{Duration, Instant};
 
 use glide_autopilot::clock::monotonic_us;
-use glide_autopilot::sim::{GnssNoise, SimPose, SimPx4, SimPx4Config};
+use glide_autopilot::sim::{GnssNoise, SimBatteryConfig, SimPose, SimPx4, SimPx4Config};
 use glide_runtime::supervisor::{ChildSpec, PanelBoard, RestartType, StartError};
 use glide_sim::camera::TruePose;
 use glide_sim::scout::{ScoutLimits, ScoutModel};
@@ -56,20 +56,21 @@ fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
 
 /// The simulated PX4 child for the autopilot's `connection` (`udpin:HOST:PORT`), on the
 /// fleet's `datum`, at `start` (`[live] start`: x, y, heading in degrees), `airborne_m` above
-/// the ground (`[live] airborne_m`), its receiver erring by `gnss`. With a `tap`, the
-/// airframe's true pose is written there at every step (for the rendered camera).
+/// the ground (`[live] airborne_m`), its receiver erring by `gnss`, its flight battery
+/// `battery` (`[live.battery]`). With a `tap`, the airframe's true pose is written there at
+/// every step (for the rendered camera).
 pub fn px4_child(
     connection: String,
     datum: glide_runtime::config::Datum,
     (start, airborne_m): ([f64; 3], f64),
     system_id: u8,
-    gnss: GnssNoise,
+    (gnss, battery): (GnssNoise, SimBatteryConfig),
     tap: Option<AirframeTap>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         let bridge = bridge_addr(&connection).map_err(StartError::Factory)?;
         let at = [start[0], start[1], airborne_m];
-        let cfg = SimPx4Config { datum, system_id, gnss, ..SimPx4Config::default() };
+        let cfg = SimPx4Config { datum, system_id, gnss, battery: battery.clone(), ..SimPx4Config::default() };
         Ok((Px4SimActor, (bridge, cfg, at, tap.clone(), ctx.panels().clone())))
     })
 }

@@ -74,7 +74,7 @@ pub(crate) fn build(plan: &VehiclePlan, cfg: &VehicleConfig, gnss_sigma_m: f64) 
         cfg.fleet.datum,
         (plan.start, plan.altitude_m),
         system_id,
-        gnss,
+        (gnss, cfg.live.battery.clone()),
         Some(tap.clone()),
     );
     let camera =

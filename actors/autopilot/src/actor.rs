@@ -16,6 +16,7 @@ use glide_messages::VehicleId;
 use glide_runtime::config::Datum;
 use glide_runtime::supervisor::{AlarmBoard, PanelBoard, Severity};
 
+use crate::battery::{BatteryReturnStatus, ReturnState};
 use crate::bridge::AutopilotCore;
 use crate::clock::monotonic_us;
 use crate::codec::Signer;
@@ -124,6 +125,7 @@ pub struct AutopilotState {
     panels: Option<PanelBoard>,
     last_panel_us: Option<u64>,
     was_connected: Option<bool>,
+    battery_alarm: Option<ReturnState>,
 }
 
 impl std::fmt::Debug for AutopilotState {
@@ -133,6 +135,20 @@ impl std::fmt::Debug for AutopilotState {
 }
 
 impl AutopilotState {
+    fn update_battery_alarm(&mut self, b: &BatteryReturnStatus) {
+        if self.battery_alarm == Some(b.state) {
+            return;
+        }
+        self.battery_alarm = Some(b.state);
+        let Some(alarms) = &self.alarms else { return };
+        match battery_alarm(b) {
+            Some((severity, message)) => alarms.raise(BATTERY_LOW_ALARM, severity, message),
+            None => {
+                alarms.clear(BATTERY_LOW_ALARM);
+            }
+        }
+    }
+
     fn update_alarm(&mut self, link: &LinkState) {
         if self.was_connected == Some(link.connected) {
             return;
@@ -153,6 +169,33 @@ impl AutopilotState {
 
 /// The alarm raised while no autopilot heartbeat arrives.
 pub const LINK_LOST_ALARM: &str = "autopilot/link-lost";
+
+/// The alarm raised once the battery is below `[autopilot.battery] return_at_percent`.
+pub const BATTERY_LOW_ALARM: &str = "autopilot/battery-low";
+
+/// The battery-low alarm for a watch in `b`'s state: `None` while the charge is fine.
+pub fn battery_alarm(b: &BatteryReturnStatus) -> Option<(Severity, String)> {
+    let pct = b.remaining_pct.map_or("?".into(), |p| p.to_string());
+    let head = format!("battery {pct} % (return at {} %)", b.return_at_percent);
+    Some(match b.state {
+        ReturnState::Normal | ReturnState::Dipping => return None,
+        ReturnState::LowOnGround => (Severity::Warning, format!("{head}: on the ground, no flight is started")),
+        ReturnState::Commanding => (
+            Severity::Critical,
+            format!(
+                "{head}: commanding return to launch, not accepted yet ({} sent{})",
+                b.commands_sent,
+                b.last_refusal.as_ref().map_or(String::new(), |r| format!(", refused: {r}"))
+            ),
+        ),
+        ReturnState::Returning if b.by_px4 => {
+            (Severity::Warning, format!("{head}: PX4 returns or lands by itself; the mission is over for this UAV"))
+        }
+        ReturnState::Returning => {
+            (Severity::Warning, format!("{head}: returning to launch; the mission is over for this UAV"))
+        }
+    })
+}
 
 /// The panel of `glide status` holding the flight controller's state
 /// ([`crate::VehicleState`]), refreshed every [`PANEL_PERIOD_US`].
@@ -217,6 +260,7 @@ impl Actor for AutopilotActor {
             panels: args.panels,
             last_panel_us: None,
             was_connected: None,
+            battery_alarm: None,
         })
     }
 
@@ -232,6 +276,8 @@ impl Actor for AutopilotActor {
             AutopilotMsg::Tick => {
                 let (out, link) = state.handle.with(|c| (c.tick(now), c.link_state(now)));
                 state.update_alarm(&link);
+                let battery = state.handle.inspect(|c| c.battery().status());
+                state.update_battery_alarm(&battery);
                 let due = state.last_panel_us.is_none_or(|t| now.saturating_sub(t) >= PANEL_PERIOD_US);
                 if let (Some(panels), true) = (&state.panels, due) {
                     state.last_panel_us = Some(now);
@@ -258,5 +304,30 @@ impl Actor for AutopilotActor {
         state.reader.abort();
         state.ticker.abort();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::battery::{BatteryConfig, BatteryWatch};
+
+    #[test]
+    fn the_battery_alarm_is_raised_only_once_the_charge_is_low() {
+        let mut w = BatteryWatch::new(BatteryConfig::default());
+        assert_eq!(battery_alarm(&w.status()), None);
+        w.on_remaining(20, 0);
+        assert_eq!(battery_alarm(&w.status()), None, "dipping is not yet low");
+        w.tick(3_000_000, Some((true, 6 << 16)));
+        let (severity, message) = battery_alarm(&w.status()).unwrap();
+        assert_eq!(severity, Severity::Critical);
+        assert!(message.starts_with("battery 20 % (return at 25 %)"), "{message}");
+        w.on_command_ack(
+            mavlink::dialects::common::MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH,
+            mavlink::dialects::common::MavResult::MAV_RESULT_ACCEPTED,
+        );
+        let (severity, message) = battery_alarm(&w.status()).unwrap();
+        assert_eq!(severity, Severity::Warning);
+        assert!(message.contains("returning to launch"), "{message}");
     }
 }

@@ -15,6 +15,7 @@ use nalgebra::Vector3;
 use glide_messages::wire::ScoutTask;
 use glide_params::Datum;
 
+use crate::battery::{BatterySend, BatteryWatch};
 use crate::clock::ClockSync;
 use crate::codec::{self, DropCounts, DropReason, Signer};
 use crate::config::AutopilotConfig;
@@ -85,6 +86,7 @@ pub struct AutopilotCore {
     clock: ClockSync,
     offboard: OffboardController,
     mission: MissionController,
+    battery: BatteryWatch,
     /// The newest heartbeat as the mission controller reads it.
     px4_heartbeat: Option<Px4Heartbeat>,
     target: Option<(u8, u8)>,
@@ -117,6 +119,7 @@ impl AutopilotCore {
         let telemetry = TelemetryBuffer::new((cfg.history_s * 1e6) as u64, (cfg.max_extrapolation_s * 1e6) as u64);
         let offboard = OffboardController::new(cfg.offboard.clone());
         let mission = MissionController::new(cfg.mission.clone());
+        let battery = BatteryWatch::new(cfg.battery.clone());
         Self {
             datum: FleetDatum::new(datum),
             signer,
@@ -124,6 +127,7 @@ impl AutopilotCore {
             clock: ClockSync::new(16, MAX_SYNC_RTT_US),
             offboard,
             mission,
+            battery,
             px4_heartbeat: None,
             target: (cfg.target_system_id != 0).then_some((cfg.target_system_id, cfg.target_component_id)),
             lock: (cfg.target_system_id != 0).then_some(SystemLock::Configured),
@@ -165,6 +169,11 @@ impl AutopilotCore {
     /// The mission controller (goal searcher).
     pub fn mission(&self) -> &MissionController {
         &self.mission
+    }
+
+    /// The low-battery return.
+    pub fn battery(&self) -> &BatteryWatch {
+        &self.battery
     }
 
     /// The mission to upload and fly once PX4 answers (with `mission.enabled`; before the
@@ -242,6 +251,7 @@ impl AutopilotCore {
             position: None,
             distance_m: None,
             battery: None,
+            battery_return: self.battery.status(),
             gnss: None,
             clock: link.clock,
             clock_offset_us: best.map(|b| b.offset_us),
@@ -446,7 +456,10 @@ impl AutopilotCore {
                     self.telemetry.push_range(t, f64::from(d.current_distance) * 0.01);
                 }
             }
-            MavMessage::SYS_STATUS(st) => self.latest.battery = Some((st.voltage_battery, st.battery_remaining)),
+            MavMessage::SYS_STATUS(st) => {
+                self.latest.battery = Some((st.voltage_battery, st.battery_remaining));
+                self.battery.on_remaining(st.battery_remaining, now_us);
+            }
             MavMessage::GPS_RAW_INT(g) => self.latest.gnss = Some((g.fix_type as u8, g.satellites_visible)),
             MavMessage::GPS_GLOBAL_ORIGIN(o) => {
                 self.gps_origin_enu_m = self.geodetic_to_enu(o.latitude, o.longitude, o.altitude);
@@ -469,6 +482,7 @@ impl AutopilotCore {
             MavMessage::COMMAND_ACK(ack) => {
                 tracing::debug!(command = ?ack.command, result = ?ack.result, system = header.system_id, "command ack");
                 self.mission.on_command_ack(ack.command, ack.result);
+                self.battery.on_command_ack(ack.command, ack.result);
             }
             MavMessage::MISSION_REQUEST_INT(r) if self.addressed_to_us(r.target_system, r.target_component) => {
                 let send = self.mission.on_request(r.seq, now_us)?;
@@ -544,8 +558,9 @@ impl AutopilotCore {
         due
     }
 
-    /// Periodic work at `now_us`: heartbeat, TIMESYNC, rate requests, parameter reads,
-    /// setpoints, the mission's upload resends, and mode commands. Returns the frames to send.
+    /// Periodic work at `now_us`: heartbeat, TIMESYNC, rate requests, parameter reads, the
+    /// low-battery return, setpoints, the mission's upload resends, and mode commands.
+    /// Returns the frames to send.
     pub fn tick(&mut self, now_us: u64) -> Vec<MAVLinkV2MessageRaw> {
         let mut out: Vec<MavMessage> = Vec::new();
         if Self::due(&mut self.timers.heartbeat, now_us, self.cfg.heartbeat_rate_hz) {
@@ -581,6 +596,11 @@ impl AutopilotCore {
                 }
             }
             self.read_params(sys, comp, now_us, &mut out);
+            let px4 = self.latest.heartbeat.as_ref().filter(|_| self.link_state(now_us).connected);
+            if let Some(BatterySend::ReturnToLaunch) = self.battery.tick(now_us, px4.map(|h| (h.1, h.2))) {
+                tracing::info!(sent = self.battery.commands_sent(), "sending MAV_CMD_NAV_RETURN_TO_LAUNCH");
+                out.push(command(sys, comp, MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 3]));
+            }
             if self.cfg.offboard.enabled
                 && Self::due(&mut self.timers.setpoint, now_us, self.cfg.offboard.setpoint_rate_hz)
             {
@@ -589,7 +609,11 @@ impl AutopilotCore {
             if self.cfg.mission.enabled {
                 let heartbeat = self.px4_heartbeat.filter(|_| self.link_state(now_us).connected);
                 for send in self.mission.tick(now_us, heartbeat) {
-                    out.extend(self.mission_message(send));
+                    // A mode or arm command would undo the return; the upload flies nothing.
+                    let command = matches!(send, MissionSend::SetMissionMode | MissionSend::Arm);
+                    if !(command && self.battery.holds_commands()) {
+                        out.extend(self.mission_message(send));
+                    }
                 }
             }
         }
@@ -663,10 +687,11 @@ impl AutopilotCore {
             local_origin_enu_m: self.local_origin_enu_m(),
             status: self.status,
         });
-        if let Some(sp) = step.setpoint_local_ned_m {
+        // Low battery: PX4 returns (no setpoints), or is being asked to (no mode commands).
+        if let (Some(sp), false) = (step.setpoint_local_ned_m, self.battery.stops_work()) {
             out.push(setpoint_message(sys, comp, sp, now_us));
         }
-        match step.command {
+        match step.command.filter(|_| !self.battery.holds_commands()) {
             Some(OffboardCommand::SetOffboardMode) => {
                 let main = PX4_MAIN_MODE_OFFBOARD as f32;
                 let flag = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32;

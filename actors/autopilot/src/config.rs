@@ -1,6 +1,7 @@
 //! The `[autopilot]` config section: how to reach PX4, how often, signing, the scout's
 //! offboard envelope (UAV limits from DESIGN.md §1: 5 m/s, 1 m/s vertical, 15 m altitude)
-//! and the goal searcher's mission (`[autopilot.mission]`, [`MissionConfig`]).
+//! the goal searcher's mission (`[autopilot.mission]`, [`MissionConfig`]) and the
+//! low-battery return (`[autopilot.battery]`, [`BatteryConfig`]).
 
 use std::path::{Path, PathBuf};
 
@@ -8,6 +9,7 @@ use glide_messages::{Area, Point2};
 use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
+pub use crate::battery::BatteryConfig;
 pub use crate::mission::MissionConfig;
 
 /// Everything the autopilot bridge needs.
@@ -60,6 +62,8 @@ pub struct AutopilotConfig {
     pub offboard: OffboardConfig,
     /// The survey flown as a PX4 mission (goal-searching role only).
     pub mission: MissionConfig,
+    /// When the companion commands return to launch on a low battery.
+    pub battery: BatteryConfig,
 }
 
 impl AutopilotConfig {
@@ -92,6 +96,7 @@ impl Default for AutopilotConfig {
             signing: SigningSection::default(),
             offboard: OffboardConfig::default(),
             mission: MissionConfig::default(),
+            battery: BatteryConfig::default(),
         }
     }
 }
@@ -221,6 +226,7 @@ impl Validate for AutopilotConfig {
         v.section("signing", &self.signing);
         v.section("offboard", &self.offboard);
         v.section("mission", &self.mission);
+        v.section("battery", &self.battery);
         v.check(
             "mission.enabled",
             !(self.mission.enabled && self.offboard.enabled),
@@ -281,6 +287,7 @@ mod tests {
         c.mission.enabled = true;
         c.offboard.enabled = true;
         c.mission.altitude_m = 40.0;
+        c.battery.return_at_percent = 120.0;
         let keys: Vec<String> = problems(&c).into_iter().map(|p| p.0).collect();
         for k in [
             "connection",
@@ -289,6 +296,7 @@ mod tests {
             "signing.required",
             "mission.enabled",
             "mission.altitude_m",
+            "battery.return_at_percent",
         ] {
             assert!(keys.iter().any(|x| x == k), "{k} missing from {keys:?}");
         }

@@ -4,7 +4,8 @@
 //! height above ground at time t" by interpolation; [`clock`] maps PX4 boot time to the
 //! companion's monotonic clock (TIMESYNC, min-RTT); [`offboard`] streams the scout's
 //! setpoints and runs the mode/arm sequence; [`mission`] builds, uploads and starts the
-//! searcher's survey as a PX4 mission; [`signing`] loads keys; [`codec`] frames and
+//! searcher's survey as a PX4 mission; [`battery`] sends the UAV home when its battery runs
+//! low; [`signing`] loads keys; [`codec`] frames and
 //! verifies; [`bridge::AutopilotCore`] ties them together, frames in and frames out.
 //! [`sim::SimPx4`] is a byte-level simulated PX4 for the lock-step simulator.
 //! [`actor`] is the thin shell on a real MAVLink connection.
@@ -13,6 +14,7 @@
 
 #[cfg(feature = "shell")]
 pub mod actor;
+pub mod battery;
 pub mod bridge;
 pub mod clock;
 pub mod codec;
@@ -27,13 +29,16 @@ pub mod offboard;
 pub mod series;
 pub mod signing;
 pub mod sim;
+mod sim_battery;
 mod sim_gnss;
 mod sim_mission;
+mod sim_return;
 #[cfg(feature = "shell")]
 pub mod supervision;
 pub mod telemetry;
 pub mod vehicle_state;
 
+pub use battery::{BatteryConfig, ReturnState};
 pub use bridge::AutopilotCore;
 pub use config::{AutopilotConfig, OffboardConfig, SigningSection};
 pub use link_state::{ClockMode, LinkState, SystemLock};

@@ -2,13 +2,17 @@
 //! bridge's frames and gives PX4's, with no sockets and no runtime.
 //!
 //! It answers TIMESYNC (its boot clock runs `boot_offset_us` ahead of the companion's),
-//! COMMAND_LONG (DO_SET_MODE to OFFBOARD, AUTO.MISSION, AUTO.LOITER or POSCTL, arm; with
-//! COMMAND_ACK), PARAM_REQUEST_READ for the failsafe parameters and the mission upload
-//! protocol (`sim_mission`), records SET_POSITION_TARGET_LOCAL_NED, and encodes telemetry
-//! (HEARTBEAT, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
-//! DISTANCE_SENSOR, GPS_GLOBAL_ORIGIN, and with a mission MISSION_CURRENT and
+//! COMMAND_LONG (DO_SET_MODE to OFFBOARD, AUTO.MISSION, AUTO.LOITER, AUTO.RTL, AUTO.LAND or
+//! POSCTL, arm, NAV_RETURN_TO_LAUNCH; with COMMAND_ACK), PARAM_REQUEST_READ for the failsafe
+//! parameters and the mission upload protocol (`sim_mission`), records
+//! SET_POSITION_TARGET_LOCAL_NED, and encodes telemetry (HEARTBEAT, ATTITUDE_QUATERNION,
+//! GLOBAL_POSITION_INT, LOCAL_POSITION_NED, DISTANCE_SENSOR, GPS_GLOBAL_ORIGIN, at 1 Hz
+//! SYS_STATUS and BATTERY_STATUS, and with a mission MISSION_CURRENT and
 //! MISSION_ITEM_REACHED) from a pose the simulator sets. In AUTO.MISSION it advances through
-//! the mission as the pose reaches each item. Flying the vehicle toward
+//! the mission as the pose reaches each item; in AUTO.RTL and AUTO.LAND it flies home and
+//! lands (`sim_return`), and disarms on the ground. Its battery (`sim_battery`) drains with
+//! the time between telemetry rounds; at BAT_CRIT_THR it returns to launch by itself, at
+//! BAT_EMERGEN_THR it lands, as PX4's battery failsafe does. Flying the vehicle toward
 //! [`SimPx4::flight_setpoint_enu_m`] is the simulator's vehicle model, not this endpoint's.
 
 use mavlink::dialects::common::{
@@ -22,14 +26,18 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use glide_params::Datum;
 
+use crate::battery::{PX4_AUTO_SUB_MODE_LAND, PX4_AUTO_SUB_MODE_RTL};
 use crate::bridge::PX4_MAIN_MODE_OFFBOARD;
 use crate::codec::{self, Signer};
 use crate::frames;
 use crate::geodesy::FleetDatum;
 use crate::mission::controller::{PX4_AUTO_SUB_MODE_MISSION, PX4_MAIN_MODE_AUTO};
+pub use crate::sim_battery::{BatteryLevel, SimBattery, SimBatteryConfig};
 use crate::sim_gnss::GnssError;
 pub use crate::sim_gnss::GnssNoise;
 use crate::sim_mission::SimMission;
+pub use crate::sim_return::ReturnPhase;
+use crate::sim_return::SimReturn;
 
 /// PX4's main mode POSCTL.
 const PX4_MAIN_MODE_POSCTL: u32 = 3;
@@ -37,6 +45,10 @@ const PX4_MAIN_MODE_POSCTL: u32 = 3;
 const PX4_AUTO_SUB_MODE_LOITER: u32 = 3;
 /// MISSION_CURRENT is sent at most this often, microseconds (PX4 streams it at about 1 Hz).
 const MISSION_CURRENT_PERIOD_US: u64 = 500_000;
+/// SYS_STATUS and BATTERY_STATUS are sent this often, microseconds (1 Hz).
+const BATTERY_PERIOD_US: u64 = 1_000_000;
+/// Steps of the battery longer than this are cut (a stalled simulator is not a discharge).
+const MAX_BATTERY_STEP_US: u64 = 1_000_000;
 
 /// The simulated PX4's flight mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,6 +61,10 @@ pub enum Px4Mode {
     Mission,
     /// AUTO.LOITER: holds where it is.
     Loiter,
+    /// AUTO.RTL: climbs to the return altitude, flies home, lands, disarms.
+    Return,
+    /// AUTO.LAND: lands where it is, disarms.
+    Land,
 }
 
 impl Px4Mode {
@@ -59,6 +75,8 @@ impl Px4Mode {
             Px4Mode::Offboard => PX4_MAIN_MODE_OFFBOARD << 16,
             Px4Mode::Mission => (PX4_MAIN_MODE_AUTO << 16) | (PX4_AUTO_SUB_MODE_MISSION << 24),
             Px4Mode::Loiter => (PX4_MAIN_MODE_AUTO << 16) | (PX4_AUTO_SUB_MODE_LOITER << 24),
+            Px4Mode::Return => (PX4_MAIN_MODE_AUTO << 16) | (PX4_AUTO_SUB_MODE_RTL << 24),
+            Px4Mode::Land => (PX4_MAIN_MODE_AUTO << 16) | (PX4_AUTO_SUB_MODE_LAND << 24),
         }
     }
 }
@@ -98,6 +116,10 @@ pub struct SimPx4Config {
     pub acceptance_radius_m: f64,
     /// The GNSS receiver's error in the reported global position (zero: exact, RTK fixed).
     pub gnss: GnssNoise,
+    /// The flight battery and PX4's battery failsafe thresholds.
+    pub battery: SimBatteryConfig,
+    /// RTL_RETURN_ALT: AUTO.RTL climbs to this height above home first if lower, metres.
+    pub return_altitude_m: f64,
 }
 
 impl Default for SimPx4Config {
@@ -112,6 +134,9 @@ impl Default for SimPx4Config {
             mission_capacity: 500,
             acceptance_radius_m: 2.0,
             gnss: GnssNoise::default(),
+            battery: SimBatteryConfig::default(),
+            // PX4's default is 60 m; the UAVs here fly at 15 m (DESIGN.md §1).
+            return_altitude_m: 15.0,
         }
     }
 }
@@ -131,6 +156,14 @@ pub struct SimPx4 {
     setpoints_received: u64,
     sequence: u8,
     gnss: GnssError,
+    battery: SimBattery,
+    /// The worst battery level the failsafe has acted on.
+    battery_acted: BatteryLevel,
+    /// The companion time of the last telemetry round (the battery's clock).
+    last_step_us: Option<u64>,
+    last_battery_report_us: Option<u64>,
+    /// The return or landing flown in AUTO.RTL / AUTO.LAND.
+    flight: Option<SimReturn>,
 }
 
 impl SimPx4 {
@@ -144,6 +177,7 @@ impl SimPx4 {
         };
         let datum = FleetDatum::new(&cfg.datum);
         let gnss = GnssError::new(cfg.gnss);
+        let battery = SimBattery::new(cfg.battery.clone());
         Self {
             datum,
             mission: SimMission::new(cfg.mission_capacity, cfg.acceptance_radius_m, datum, cfg.local_origin_enu_m),
@@ -157,6 +191,11 @@ impl SimPx4 {
             setpoints_received: 0,
             sequence: 0,
             gnss,
+            battery,
+            battery_acted: BatteryLevel::Normal,
+            last_step_us: None,
+            last_battery_report_us: None,
+            flight: None,
         }
     }
 
@@ -166,6 +205,24 @@ impl SimPx4 {
         if self.armed && self.mode == Px4Mode::Mission {
             self.mission.advance(pose.position_enu_m);
         }
+        if let (true, Px4Mode::Return | Px4Mode::Land, Some(f)) = (self.armed, self.mode, self.flight.as_mut()) {
+            f.advance(pose.position_enu_m);
+        }
+    }
+
+    /// The flight battery.
+    pub fn battery(&self) -> &SimBattery {
+        &self.battery
+    }
+
+    /// Where the return or landing is, in AUTO.RTL or AUTO.LAND.
+    pub fn return_phase(&self) -> Option<ReturnPhase> {
+        matches!(self.mode, Px4Mode::Return | Px4Mode::Land).then(|| self.flight.as_ref().map(SimReturn::phase))?
+    }
+
+    /// Home (where AUTO.RTL lands), fleet ENU: the take-off point.
+    pub fn home_enu_m(&self) -> Vector3<f64> {
+        self.cfg.local_origin_enu_m
     }
 
     /// The flight mode.
@@ -195,6 +252,7 @@ impl SimPx4 {
             _ if !self.armed => None,
             Px4Mode::Offboard => self.setpoint_enu_m(),
             Px4Mode::Mission => self.mission.target_enu_m(self.pose.position_enu_m),
+            Px4Mode::Return | Px4Mode::Land => self.flight.as_ref().map(SimReturn::target_enu_m),
             Px4Mode::Position | Px4Mode::Loiter => None,
         }
     }
@@ -264,6 +322,7 @@ impl SimPx4 {
                         self.armed = c.param1 > 0.5;
                         MavResult::MAV_RESULT_ACCEPTED
                     }
+                    MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => self.enter(Px4Mode::Return),
                     MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL | MavCmd::MAV_CMD_REQUEST_MESSAGE => {
                         MavResult::MAV_RESULT_ACCEPTED
                     }
@@ -299,6 +358,8 @@ impl SimPx4 {
             (PX4_MAIN_MODE_OFFBOARD, _) if self.setpoint_ned_m.is_some() => Px4Mode::Offboard,
             (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_MISSION) if !self.mission.items().is_empty() => Px4Mode::Mission,
             (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_LOITER) => Px4Mode::Loiter,
+            (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_RTL) => return self.enter(Px4Mode::Return),
+            (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_LAND) => return self.enter(Px4Mode::Land),
             (PX4_MAIN_MODE_POSCTL, _) => Px4Mode::Position,
             _ => return MavResult::MAV_RESULT_DENIED,
         };
@@ -306,8 +367,61 @@ impl SimPx4 {
         MavResult::MAV_RESULT_ACCEPTED
     }
 
+    /// Switch to AUTO.RTL or AUTO.LAND from where the vehicle is. Refused disarmed (there is
+    /// nothing to fly home; this simulation does not model PX4's landed-state handling).
+    /// Asked again for the mode it is in, it goes on with the return it flies.
+    fn enter(&mut self, mode: Px4Mode) -> MavResult {
+        if !self.armed {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        if self.mode != mode || self.flight.is_none() {
+            let at = self.pose.position_enu_m;
+            let home = self.cfg.local_origin_enu_m;
+            self.flight = Some(match mode {
+                Px4Mode::Land => SimReturn::land_here(at, home.z),
+                _ => SimReturn::to_launch(at, home, self.cfg.return_altitude_m, self.cfg.acceptance_radius_m),
+            });
+            self.mode = mode;
+        }
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    /// Time passes to `now_us`: the battery drains for the time since the last round; the
+    /// battery failsafe acts on a level worse than it acted on before (critical: AUTO.RTL
+    /// unless already returning or landing; emergency: AUTO.LAND); on the ground after a
+    /// return or landing it disarms.
+    fn step_time(&mut self, now_us: u64) {
+        let dt_us = self.last_step_us.map_or(0, |t| now_us.saturating_sub(t).min(MAX_BATTERY_STEP_US));
+        self.last_step_us = Some(now_us);
+        self.battery.step(dt_us as f64 * 1e-6, self.armed, self.pose.velocity_enu_mps.norm());
+        let level = self.battery.level();
+        if self.armed && level > self.battery_acted {
+            self.battery_acted = level;
+            let pct = self.battery.remaining_percent();
+            match level {
+                BatteryLevel::Critical if !matches!(self.mode, Px4Mode::Return | Px4Mode::Land) => {
+                    tracing::warn!(remaining_pct = pct, "simulated PX4: battery critical (BAT_CRIT_THR): returning");
+                    self.enter(Px4Mode::Return);
+                }
+                BatteryLevel::Emergency if self.mode != Px4Mode::Land => {
+                    tracing::warn!(remaining_pct = pct, "simulated PX4: battery emergency (BAT_EMERGEN_THR): landing");
+                    self.enter(Px4Mode::Land);
+                }
+                _ => {}
+            }
+        }
+        let landing = matches!(self.mode, Px4Mode::Return | Px4Mode::Land);
+        if let (true, true, Some(f)) = (self.armed, landing, self.flight.as_mut()) {
+            if f.disarm_due(now_us) {
+                tracing::info!("simulated PX4: landed, disarmed");
+                self.armed = false;
+            }
+        }
+    }
+
     /// One round of telemetry stamped at companion time `now_us`, from the current pose.
     pub fn telemetry(&mut self, now_us: u64) -> Vec<Vec<u8>> {
+        self.step_time(now_us);
         let boot_ms = (self.px4_us(now_us) / 1000) as u32;
         let p = self.pose;
         // The receiver's error moves the global position only (the local one is the EKF's,
@@ -400,6 +514,11 @@ impl SimPx4 {
             let seq = self.mission.current();
             frames.push(self.encode(&MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA { seq })));
         }
+        if self.last_battery_report_us.is_none_or(|t| now_us.saturating_sub(t) >= BATTERY_PERIOD_US) {
+            self.last_battery_report_us = Some(now_us);
+            frames.push(self.encode(&MavMessage::SYS_STATUS(self.battery.sys_status())));
+            frames.push(self.encode(&MavMessage::BATTERY_STATUS(self.battery.battery_status())));
+        }
         frames
     }
 }
@@ -482,5 +601,61 @@ mod tests {
         assert_eq!(core.failsafe_params()[1], Some(ParamValue::Int(0)));
         let link = core.link_state(now);
         assert!(link.connected && link.frames_dropped.total() == 0 && link.system_id == Some(1));
+    }
+
+    /// A COMMAND_LONG from the companion; PX4's COMMAND_ACK result.
+    fn command(px4: &mut SimPx4, command: MavCmd, p: [f32; 3], now: u64) -> Option<MavResult> {
+        let msg = MavMessage::COMMAND_LONG(mavlink::dialects::common::COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            command,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        });
+        let bytes = codec::encode_bytes(MavHeader { system_id: 1, component_id: 191, sequence: 0 }, &msg, None);
+        px4.receive(&bytes, now).iter().flat_map(|b| codec::split_frames(b)).find_map(|raw| {
+            match codec::accept(&raw, None) {
+                Ok((_, MavMessage::COMMAND_ACK(a))) if a.command == command => Some(a.result),
+                _ => None,
+            }
+        })
+    }
+
+    #[test]
+    fn rtl_is_refused_disarmed_climbs_first_and_an_emergency_battery_lands_where_it_is() {
+        let battery = SimBatteryConfig { capacity_mah: 100.0, initial_percent: 9.0, ..Default::default() };
+        let mut px4 = SimPx4::new(SimPx4Config { battery, ..Default::default() }, None);
+        let rtl = MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH;
+        assert_eq!(command(&mut px4, rtl, [0.0; 3], 0), Some(MavResult::MAV_RESULT_DENIED));
+        assert_eq!(px4.mode(), Px4Mode::Position);
+        assert_eq!(
+            command(&mut px4, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0], 0),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        let at = Vector3::new(30.0, 0.0, 10.0);
+        px4.set_pose(SimPose {
+            position_enu_m: at,
+            velocity_enu_mps: Vector3::zeros(),
+            attitude: UnitQuaternion::identity(),
+            height_above_ground_m: 10.0,
+        });
+        // DO_SET_MODE to AUTO.RTL, as a ground station's button sends it.
+        let (flag, auto, sub) = (1.0, PX4_MAIN_MODE_AUTO as f32, PX4_AUTO_SUB_MODE_RTL as f32);
+        assert_eq!(
+            command(&mut px4, MavCmd::MAV_CMD_DO_SET_MODE, [flag, auto, sub], 0),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+        assert_eq!((px4.mode(), px4.return_phase()), (Px4Mode::Return, Some(ReturnPhase::Climb)));
+        assert_eq!(px4.flight_setpoint_enu_m(), Some(Vector3::new(30.0, 0.0, 15.0)));
+        // 100 mAh at 18 A is 1 % every 0.2 s: within 2 s it is at the emergency level.
+        for k in 0..20 {
+            px4.telemetry(k * 100_000);
+        }
+        assert!(px4.battery().level() == BatteryLevel::Emergency);
+        assert_eq!((px4.mode(), px4.return_phase()), (Px4Mode::Land, Some(ReturnPhase::Descend)));
+        assert_eq!(px4.flight_setpoint_enu_m(), Some(Vector3::new(30.0, 0.0, 0.0)));
+        assert!(px4.armed());
     }
 }

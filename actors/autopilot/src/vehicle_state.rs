@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::battery::BatteryReturnStatus;
 use crate::link_state::{ClockMode, SystemLock};
 use crate::mission::MissionStatus;
 
@@ -106,6 +107,8 @@ pub struct VehicleState {
     pub distance_m: Option<f64>,
     /// The battery.
     pub battery: Option<Battery>,
+    /// The companion's low-battery return (`[autopilot.battery]`).
+    pub battery_return: BatteryReturnStatus,
     /// The GNSS receiver.
     pub gnss: Option<Gnss>,
     /// How telemetry is stamped.
