@@ -5,6 +5,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::os::unix::fs::PermissionsExt;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use glide_autopilot::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle, AutopilotMsg};
@@ -34,8 +35,21 @@ fn python() -> PathBuf {
     p
 }
 
+/// A free UDP port for the actor to bind, below the kernel's ephemeral range (32768 and up
+/// on Linux): a port the kernel hands out for `bind(0)` — to a parallel test's Python peer,
+/// say — could be taken again between this check and the actor's bind; one below that range
+/// is only ever taken by name. Distinct within this run, and checked free.
 fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    const LOW: u32 = 20_000;
+    const SPAN: u32 = 12_000;
+    let start = std::process::id().wrapping_mul(7_919) % SPAN;
+    loop {
+        let port = (LOW + (start + NEXT.fetch_add(1, Ordering::Relaxed)) % SPAN) as u16;
+        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
+            return port;
+        }
+    }
 }
 
 struct Peer {
