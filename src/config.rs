@@ -485,9 +485,10 @@ mod tests {
         assert_eq!((e.key_path.as_str(), e.line), ("pose_source.gate.max_age_s", Some(4)));
         let e = VehicleConfig::parse(&format!("{ugv}[lidar]\nmin_hits = 0\n")).unwrap_err();
         assert_eq!(e.key_path, "lidar.min_hits");
-        let e =
-            VehicleConfig::parse(&format!("{ugv}[live.fix_drop]\nafter_m = 1.0\nfor_s = 1.0\nquality = \"single\"\n"))
-                .unwrap_err();
+        let e = VehicleConfig::parse(&format!(
+            "{ugv}[live]\nsenses = \"direct\"\n[live.fix_drop]\nafter_m = 1.0\nfor_s = 1.0\nquality = \"single\"\n"
+        ))
+        .unwrap_err();
         assert_eq!(e.key_path, "live.fix_drop", "a receiver's report: packets only");
     }
 

@@ -29,7 +29,7 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
     const CAMERA_SIM: &str = glide_sim_live::camera::CHILD_NAME;
     match role {
         // `world` runs only under --simulate (the simulated vehicle and its sensors); `pose`
-        // and `lidar` on real hardware, and under --simulate with `[live] senses = "packets"`.
+        // and `lidar` on real hardware, and under --simulate unless `[live] senses = "direct"`.
         Role::Ugv => &[
             HEARTBEAT,
             glide_drive_by_wire::actor::CHILD_NAME,
@@ -160,11 +160,9 @@ mod tests {
             let t = build(&cfg, link, Hardware::Simulated, 1).unwrap();
             let paths = t.tree.registry().paths();
             assert_eq!(paths[1], format!("{name}/heartbeat"));
-            // Every child but `camera-sim`, `camera`, `geolocation` and `detection` (not
-            // configured here), and the UGV's own `pose` and `lidar` (the world's senses are
-            // direct by default).
-            let expected =
-                child_names(role).len() - 4 * usize::from(role != Role::Ugv) - 2 * usize::from(role == Role::Ugv);
+            // Every child but the UAVs' `camera-sim`, `camera`, `geolocation` and `detection`
+            // (not configured here); the UGV's own `pose` and `lidar` run on the world's packets.
+            let expected = child_names(role).len() - 4 * usize::from(role != Role::Ugv);
             assert_eq!(paths.len(), 1 + expected);
         }
     }

@@ -106,6 +106,8 @@ fn ugv_and_both_uavs_run_side_by_side() {
             "heartbeat",
             "drive-by-wire",
             "world",
+            "pose",
+            "lidar",
             "mapping",
             "planner",
             "ordering",

@@ -66,7 +66,7 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     std::fs::write(
         &config,
         format!(
-            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[supervisor.children.planner]\nisolation = \"{}\"\n\n[shm]\nprefix = \"glide/live-test-{}/ugv\"\n\n[live]\nworld = \"{}\"\nlidar_window_m = {lidar_window_m:?}\n",
+            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[supervisor.children.planner]\nisolation = \"{}\"\n\n[shm]\nprefix = \"glide/live-test-{}/ugv\"\n\n[lidar]\nwindow_side_m = {lidar_window_m:?}\n\n[live]\nworld = \"{}\"\n",
             dir.path().join("run").display(),
             if isolate_planner { "process" } else { "in_process" },
             std::process::id(),

@@ -110,8 +110,8 @@ fn safe_state_holds_the_process_until_an_operator_reset() {
     assert!(glide(&["kill", "heartbeat", "--config", cfg]).status.success());
     until(&config, |s| heartbeat(s)["incarnation"] == 2 && heartbeat(s)["state"] == "running");
     assert!(glide(&["kill", "heartbeat", "--config", cfg]).status.success());
-    let s = until(&config, |s| s["mode"] == "safe_state");
-    assert_eq!(heartbeat(&s)["state"], "escalated");
+    // The safe state is engaged first; each child reads `escalated` once all are stopped.
+    until(&config, |s| s["mode"] == "safe_state" && heartbeat(s)["state"] == "escalated");
 
     // SIGTERM while held: the process logs its refusal and stays up.
     let pid = guard.0.as_ref().unwrap().id().to_string();

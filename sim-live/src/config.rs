@@ -10,6 +10,9 @@ use glide_sim::{World, WorldError};
 use serde::{Deserialize, Serialize};
 
 /// How the simulated vehicle's senses reach the UGV's wiring.
+///
+/// `Packets`, the default, runs the vehicle's real pose source and LiDAR driver as on the
+/// cart; `Direct` skips both (a test of the cores alone).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Senses {
@@ -114,7 +117,7 @@ impl Default for LiveConfig {
             camera: false,
             camera_rate_hz: 10.0,
             victim_size_m: 1.0,
-            senses: Senses::Direct,
+            senses: Senses::Packets,
             nmea_rate_hz: 10.0,
             nmea_fix_quality: FixQuality::RtkFixed,
             fix_drop: None,

@@ -113,16 +113,7 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
     };
 
     let mut ugv = common("ugv", ugv_port, [ugv_to_search, scout_port]);
-    ugv.extend([
-        "live.announce_victims=false".into(),
-        format!("scout_tasking.altitude_m={}", opts.scout_altitude_m),
-        // The cart's own senses as on the vehicle: the simulated receiver's NMEA and the
-        // simulated VLP-32C's packets over UDP into the real pose source and LiDAR driver,
-        // each on a port of its own choosing (the world learns it).
-        "live.senses=\"packets\"".into(),
-        "pose_source.bind=\"127.0.0.1:0\"".into(),
-        "lidar.bind=\"127.0.0.1:0\"".into(),
-    ]);
+    ugv.extend(["live.announce_victims=false".into(), format!("scout_tasking.altitude_m={}", opts.scout_altitude_m)]);
 
     let mut search = common("uav-search", search_port, [search_to_ugv, scout_port]);
     search.extend(camera.clone());

@@ -3,8 +3,9 @@
 //! the role's wiring like the simulated world's direct senses do.
 //!
 //! `pose` runs `[pose_source]` (`nmea-udp`, `nmea-serial`, `shm` or `ros-odometry`; under
-//! `--simulate` with `[live] senses = "packets"`, `simulated` means NMEA over UDP from the
-//! simulated receiver) and hands every fix to the LiDAR's deskew. It steps `glide_pose::PoseGate` on every fix
+//! `--simulate` with `[live] senses = "packets"`, the default, `simulated` means NMEA over UDP
+//! from the simulated receiver, on an ephemeral loopback port as the LiDAR's packets are) and
+//! hands every fix to the LiDAR's deskew. It steps `glide_pose::PoseGate` on every fix
 //! and every [`GATE_PERIOD`]: while the gate holds, no pose reaches the wiring, so the
 //! emergency brake — which brakes every command on a pose older than its
 //! `max_evidence_age_s` — brakes and holds the cart, and the alarm [`POSE_ALARM`] (critical)
@@ -15,8 +16,8 @@
 //! the window (to mapping and the brake's fallback) and the obstacle points (to the brake),
 //! and publishes every return of the revolution as a point cloud on the iceoryx2 service
 //! `<shm.prefix>/<shm.cloud.name>` (`lidar/points`: a `CloudHeader` and 16-byte
-//! `CloudPoint`s, fleet ENU, stamped on CLOCK_MONOTONIC) for any other consumer on the host.
-//! A receiver thread that dies (its socket failed, or it panicked) fails the child with the
+//! `CloudPoint`s, fleet ENU, stamped on CLOCK_MONOTONIC) for any other consumer on the host;
+//! without that service it runs on and raises the warning alarm [`CLOUD_ALARM`]. A receiver thread that dies (its socket failed, or it panicked) fails the child with the
 //! cause, and the supervisor restarts it.
 
 use std::net::SocketAddr;
@@ -49,10 +50,15 @@ pub(crate) const POSE_CHILD: &str = "pose";
 pub(crate) const LIDAR_CHILD: &str = "lidar";
 /// The alarm raised while the pose gate holds the vehicle.
 pub(crate) const POSE_ALARM: &str = "pose/quality";
+/// The alarm raised while the LiDAR's point cloud has no iceoryx2 service (a warning).
+pub(crate) const CLOUD_ALARM: &str = "lidar/cloud";
 /// The pose child's panel in `glide status`.
 pub(crate) const POSE_PANEL: &str = "pose";
 /// How often the gate is stepped without a fix (a silent source goes stale).
 const GATE_PERIOD: Duration = Duration::from_millis(50);
+/// Where the vehicle's sockets for the simulated senses bind: loopback, a port of the
+/// kernel's choosing (the simulated world learns it).
+const SIMULATED_BIND: &str = "127.0.0.1:0";
 /// How often the LiDAR's counters are copied into the ones `glide status` shows.
 const COUNTER_PERIOD: Duration = Duration::from_millis(200);
 
@@ -82,9 +88,17 @@ pub(crate) fn plan(cfg: &VehicleConfig, hardware: Hardware, world: bool) -> Opti
         Hardware::Simulated if world && cfg.live.senses == Senses::Packets => true,
         Hardware::Simulated => return None,
     };
+    // The simulated receiver and LiDAR send over loopback to whatever port the vehicle's
+    // sockets bind, so several simulated vehicles (and tests) share a host: an ephemeral
+    // one. The configured LiDAR `bind` is the cart's sensor network.
     let mut pose = cfg.pose_source.clone();
-    if packets && pose.kind == SourceKind::Simulated {
-        pose.kind = SourceKind::NmeaUdp;
+    let mut lidar = cfg.lidar.clone();
+    if packets {
+        if pose.kind == SourceKind::Simulated {
+            pose.kind = SourceKind::NmeaUdp;
+            pose.bind = SIMULATED_BIND.into();
+        }
+        lidar.bind = SIMULATED_BIND.into();
     }
     let targets = SenseTargets::default();
     let world_side = packets.then(|| PacketSenses {
@@ -102,7 +116,7 @@ pub(crate) fn plan(cfg: &VehicleConfig, hardware: Hardware, world: bool) -> Opti
             bound: packets.then(|| targets.nmea.clone()),
         },
         lidar: LidarChildSetup {
-            cfg: cfg.lidar.clone(),
+            cfg: lidar,
             resolution_m: cfg.mapping.resolution_m,
             shm: cfg.shm.clone(),
             vehicle: cfg.vehicle.name.clone(),
@@ -416,10 +430,16 @@ struct LidarShellCounters {
 pub(crate) fn lidar_child(setup: LidarChildSetup, sink: SenseSink, poses: PoseSinkSlot) -> ChildSpec {
     let counters = LidarShellCounters::default();
     let c = counters.clone();
-    ChildSpec::new(LIDAR_CHILD, RestartType::Permanent, move |_ctx| {
+    ChildSpec::new(LIDAR_CHILD, RestartType::Permanent, move |ctx| {
         Ok((
             LidarActor,
-            LidarArgs { setup: setup.clone(), sink: sink.clone(), poses: poses.clone(), counters: counters.clone() },
+            LidarArgs {
+                setup: setup.clone(),
+                sink: sink.clone(),
+                poses: poses.clone(),
+                counters: counters.clone(),
+                alarms: ctx.alarms().clone(),
+            },
         ))
     })
     .with_counter("packets", c.packets)
@@ -437,6 +457,7 @@ struct LidarArgs {
     sink: SenseSink,
     poses: PoseSinkSlot,
     counters: LidarShellCounters,
+    alarms: AlarmBoard,
 }
 
 struct LidarState {
@@ -445,8 +466,8 @@ struct LidarState {
     timer: JoinHandle<()>,
     /// What the receiver had counted at the last look: packets, bad, revolutions, without pose.
     counted: [u64; 4],
-    /// The point-cloud publisher's node.
-    _node: ShmNode,
+    /// The point-cloud publisher's node, while there is one.
+    _node: Option<ShmNode>,
 }
 
 impl Actor for LidarActor {
@@ -460,16 +481,30 @@ impl Actor for LidarActor {
         let calibration = cfg.load_calibration()?;
         let sink = args.sink.clone();
         let shm = &args.setup.shm;
-        let node =
-            ShmNode::open(&format!("{}-lidar", args.setup.vehicle), Duration::from_millis(shm.cleanup_timeout_ms))?;
-        let cloud = CloudOut {
-            publisher: CloudPublisher::cloud(&node, shm)?,
-            seq: 0,
-            published: args.counters.clouds.clone(),
-            failed: args.counters.clouds_failed.clone(),
+        // The cloud is for other consumers: without it the vehicle drives on the window and
+        // points, with a warning.
+        let opened =
+            ShmNode::open(&format!("{}-lidar", args.setup.vehicle), Duration::from_millis(shm.cleanup_timeout_ms))
+                .map_err(|e| e.to_string())
+                .and_then(|node| CloudPublisher::cloud(&node, shm).map(|p| (node, p)).map_err(|e| e.to_string()));
+        let (node, mut cloud, service) = match opened {
+            Ok((node, publisher)) => {
+                args.alarms.clear(CLOUD_ALARM);
+                let service = publisher.service().to_owned();
+                let out = CloudOut {
+                    publisher,
+                    seq: 0,
+                    published: args.counters.clouds.clone(),
+                    failed: args.counters.clouds_failed.clone(),
+                };
+                (Some(node), Some(out), service)
+            }
+            Err(e) => {
+                tracing::warn!(error = %e, "lidar: no point-cloud service; the window and points still reach the vehicle");
+                args.alarms.raise(CLOUD_ALARM, Severity::Warning, format!("the point cloud is not published: {e}"));
+                (None, None, "none".to_owned())
+            }
         };
-        let service = cloud.publisher.service().to_owned();
-        let mut cloud = Some(cloud);
         let receiver = LidarReceiver::spawn(
             bind,
             calibration,
