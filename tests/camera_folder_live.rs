@@ -23,7 +23,7 @@ fn write_frame(path: &Path) {
 /// A uav-search config in `dir` replaying `dir/frames` into its camera service, with the
 /// detector on the squares model.
 fn config(dir: &Path) -> PathBuf {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = support::free_port();
     let prefix = format!("glide/camfolder-{}/uav-search", std::process::id());
     let lib = root().join(".tools/onnxruntime/libonnxruntime.so");
     let model = root().join("models/squares-640.onnx");

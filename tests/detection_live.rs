@@ -79,7 +79,7 @@ impl Drop for Camera {
 
 /// A uav-search config in `dir` with the detector on `model`.
 fn config(dir: &Path, model: &Path, tag: &str) -> (PathBuf, String) {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = support::free_port();
     let prefix = format!("glide/det-{tag}-{}/uav-search", std::process::id());
     let path = dir.join("uav-search.toml");
     let lib = root().join(".tools/onnxruntime/libonnxruntime.so");

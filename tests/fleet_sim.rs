@@ -33,11 +33,11 @@ fn status(config: &Path, run: &Path) -> Option<serde_json::Value> {
 }
 
 fn free_udp_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    glide_runtime::ports::free_loopback_port().unwrap()
 }
 
 fn free_tcp_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    glide_runtime::ports::free_loopback_port().unwrap()
 }
 
 #[test]

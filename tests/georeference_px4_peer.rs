@@ -156,7 +156,7 @@ fn camera(prefix: String, offset_us: i64, victim: Arc<Mutex<Option<Point2>>>, st
 #[test]
 fn a_victim_rendered_from_the_peers_true_pose_is_reported_within_half_a_metre() {
     let dir = tempfile::tempdir().unwrap();
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = support::free_port();
     let prefix = format!("glide/px4peer-{}/uav-search", std::process::id());
     let cfg = config(dir.path(), port, &prefix);
     let _glide = run_live(&cfg, Some(&dir.path().join("glide.log")));

@@ -52,7 +52,7 @@ fn link_panel(config: &Path) -> serde_json::Value {
 async fn ugv_and_uav(dir: &Path) -> (std::path::PathBuf, ZenohLink) {
     let key = dir.join("fleet.key");
     glide_link::keygen(&key).unwrap();
-    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = support::free_port();
     let config = dir.join("ugv.toml");
     std::fs::write(
         &config,

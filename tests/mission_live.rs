@@ -14,7 +14,7 @@ use support::{run_simulated, status};
 const DEADLINE: Duration = Duration::from_secs(120);
 
 fn config(dir: &Path) -> PathBuf {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = support::free_port();
     let prefix = format!("glide/mission-{}/uav-search", std::process::id());
     let path = dir.join("uav-search.toml");
     // A 30 × 30 m fence around the start, the airframe hovering at the survey's 10 m: with

@@ -15,7 +15,7 @@ use support::{counter, root, run_simulated, until};
 const VICTIM: Point2 = Point2::new(53.0, 47.5);
 
 fn config(dir: &Path) -> PathBuf {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = support::free_port();
     let prefix = format!("glide/rendered-{}/uav-search", std::process::id());
     let lib = root().join(".tools/onnxruntime/libonnxruntime.so");
     let model = root().join("models/squares-640.onnx");

@@ -6,6 +6,7 @@
 //! * [`isolation`]: actors hosted in child processes of the supervisor, over iceoryx2.
 //! * [`link`]: the [`link::Link`] interface for inter-vehicle messages, and the in-process
 //!   implementation (tests, several vehicles in one process).
+//! * [`ports`]: loopback ports for processes that bind them later, safe from `bind(0)` races.
 //! * [`sd_notify`]: systemd readiness and watchdog notifications.
 //! * [`shm`]: zero-copy on-host transport over iceoryx2 (camera frames, grids).
 //! * [`supervisor`]: the OTP-style supervision tree, stable actor handles, the safe state.
@@ -21,6 +22,7 @@ pub use glide_params as config;
 pub mod control;
 pub mod isolation;
 pub mod link;
+pub mod ports;
 pub mod sd_notify;
 pub mod shm;
 pub mod supervisor;

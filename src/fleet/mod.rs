@@ -14,7 +14,7 @@ pub(crate) mod resources;
 pub(crate) mod twins;
 
 use std::io::{IsTerminal, Write};
-use std::net::{SocketAddr, TcpListener, UdpSocket};
+use std::net::{SocketAddr, TcpListener};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -47,6 +47,9 @@ pub(crate) enum FleetError {
     /// The run directory, a port, a process.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// No loopback port for a vehicle.
+    #[error("{0}")]
+    Port(#[from] glide_runtime::ports::NoFreePort),
     /// A UAV's twin.
     #[error("twin: {0}")]
     Twin(#[from] twins::TwinError),
@@ -76,13 +79,13 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
     let world = World::load(&opts.world)?;
     std::fs::create_dir_all(opts.run_dir.join("rt"))?;
     std::fs::write(opts.run_dir.join("fleet.pid"), std::process::id().to_string())?;
-    let tcp_port = || -> std::io::Result<u16> { Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port()) };
-    let udp_port = || -> std::io::Result<u16> { Ok(UdpSocket::bind("127.0.0.1:0")?.local_addr()?.port()) };
+    // The vehicles bind these once started: ports no `bind(0)` meanwhile can be handed.
+    let port = glide_runtime::ports::free_loopback_port;
     let proxies = [TcpListener::bind("127.0.0.1:0")?, TcpListener::bind("127.0.0.1:0")?];
     let ports = Ports {
-        link: [tcp_port()?, tcp_port()?, tcp_port()?],
+        link: [port()?, port()?, port()?],
         proxy: [proxies[0].local_addr()?.port(), proxies[1].local_addr()?.port()],
-        mavlink: [udp_port()?, udp_port()?],
+        mavlink: [port()?, port()?],
     };
     let plans = plan::plan(&opts, &world, ports);
     let configs: Vec<VehicleConfig> =

@@ -95,7 +95,7 @@ mod tests {
     }
 
     fn free_port() -> u16 {
-        std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+        glide_runtime::ports::free_loopback_port().unwrap()
     }
 
     /// The publisher: 3 bad payloads then 10 messages at (3, 4) yaw 30° in the stack's

@@ -9,6 +9,11 @@ use std::time::{Duration, Instant};
 /// Liveness deadline for the real processes: generous, never a speed assertion.
 pub(crate) const DEADLINE: Duration = Duration::from_secs(90);
 
+/// A free loopback port for a process to bind later (see `glide_runtime::ports`).
+pub(crate) fn free_port() -> u16 {
+    glide_runtime::ports::free_loopback_port().expect("a free loopback port")
+}
+
 /// The repository's root.
 pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

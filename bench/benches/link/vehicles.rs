@@ -19,9 +19,9 @@ fn keyring() -> Keyring {
     Keyring::new(KeyId(1), &FleetKey::from_bytes([0x42; 32]))
 }
 
-/// A free TCP port on loopback.
+/// A free loopback port, safe from a parallel `bind(0)` taking it first.
 pub(crate) fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    glide_runtime::ports::free_loopback_port().unwrap()
 }
 
 pub(crate) fn tcp(port: u16) -> String {
