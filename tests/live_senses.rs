@@ -1,6 +1,7 @@
 //! The ground vehicle's own senses in live simulated missions (`[live] senses = "packets"`):
 //! the world sends NMEA-0183 and VLP-32C packets over UDP, and the vehicle's real `pose`
-//! and `lidar` adapters decode them. A mission to a victim around a wall; a fix that drops
+//! and `lidar` adapters decode them. A mission to a victim around a wall, within 5 % of the
+//! lock-step mission's distance; a fix that drops
 //! to single stops the cart with the `pose/quality` alarm and it drives on once the fix is
 //! back; an obstacle appearing in front of the cart is braked for before contact; and the
 //! Python example publisher drives the `shm` pose input.
@@ -40,7 +41,7 @@ yaw_deg = 0.0
 "#;
 
 struct Vehicle {
-    _dir: tempfile::TempDir,
+    dir: tempfile::TempDir,
     config: PathBuf,
     log: PathBuf,
     guard: Guard,
@@ -78,7 +79,7 @@ fn start(live: &str, extra: &str, world: bool) -> Vehicle {
     .unwrap();
     let log = dir.path().join("glide.log");
     let guard = run_simulated(&config, Some(&log), &[]);
-    Vehicle { _dir: dir, config, log, guard, started: Instant::now(), prefix }
+    Vehicle { dir, config, log, guard, started: Instant::now(), prefix }
 }
 
 impl Vehicle {
@@ -191,8 +192,26 @@ fn with_packet_senses_the_ugv_drives_around_a_wall_to_the_victim() {
         100.0 * rx / elapsed,
         100.0 * all / elapsed
     );
+    let world = glide_sim::World::load(&v.dir.path().join("world.toml")).unwrap();
     let log = v.stop();
     assert!(!log.contains("touches an obstacle"), "the vehicle touched the wall:\n{log}");
+    assert!(!log.contains("recovery done"), "no recovery should be needed:\n{log}");
+    // The lock-step mission of the same flow on the same world, start and LiDAR window (the
+    // simulator's Local setting: LiDAR only, from the truth grid) drives the same way: both
+    // succeed, and the distances agree within 5 %.
+    let cfg = glide_sim::SimConfig {
+        setting: glide_sim::Setting::Local,
+        start_jitter_m: 0.0,
+        lidar_window_m: 30.0,
+        ..glide_sim::SimConfig::default()
+    };
+    let truth = glide_sim::TruthGrid::new(&world, 0.5);
+    let (lock_step, _) = glide_sim::run_mission(&world, &truth, &cfg, glide_sim::RunOptions::default());
+    assert!(lock_step.success, "{lock_step:?}");
+    let live = support::driven_m(&log);
+    let gap = (live - lock_step.distance_m).abs() / lock_step.distance_m;
+    eprintln!("driven: live {live:.2} m, lock-step {:.2} m", lock_step.distance_m);
+    assert!(gap <= 0.05, "live {live:.1} m, lock-step {:.1} m: {:.1} % apart", lock_step.distance_m, gap * 100.0);
 }
 
 #[test]
@@ -298,7 +317,7 @@ fn the_python_pose_publisher_drives_the_shm_pose_input() {
     .unwrap();
     let log = dir.path().join("glide.log");
     let guard = run_simulated(&config, Some(&log), &[]);
-    let mut v = Vehicle { _dir: dir, config, log, guard, started: Instant::now(), prefix: prefix.clone() };
+    let mut v = Vehicle { dir, config, log, guard, started: Instant::now(), prefix: prefix.clone() };
     let s = v.until("the pose child waits for a pose", |s| alarm_text(s, "pose/quality").contains("no pose fix"));
     assert_eq!(s["panels"]["pose"]["source"], "shm");
     let mut publisher = Command::new(&python)

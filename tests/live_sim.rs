@@ -2,9 +2,10 @@
 //! between the start and the victim. The whole supervised UGV tree (drive-by-wire on the
 //! simulated PACMOD, mapping from the simulated LiDAR, planner, ordering, tracking, ...)
 //! must drive around the wall to the victim in real time, report it in `glide status`,
-//! never touch the wall, and stop cleanly on SIGTERM: once with a LiDAR that sees the wall
-//! in time, once more with the planner in its own process SIGKILLed mid-mission, and
-//! (opt-in, see below) with the paper's 10 m window, where only the recovery gets it out.
+//! never touch the wall, and stop cleanly on SIGTERM: with the planner in its own process
+//! SIGKILLed mid-mission, and (opt-in, see below) with the paper's 10 m window, where only
+//! the recovery gets it out. The same mission with every process whole, against the
+//! lock-step one, is in tests/live_senses.rs.
 
 use std::process::Command;
 use std::sync::Mutex;
@@ -162,51 +163,6 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     assert!(log.contains("victim reached"), "no arrival logged");
     assert!(!log.contains("touches an obstacle"), "the vehicle touched the wall:\n{log}");
     log
-}
-
-/// The distance the live world's judge logged when the vehicle's centre reached the victim.
-fn driven_m(log: &str) -> f64 {
-    let line = log.lines().find(|l| l.contains("reached a victim")).unwrap_or_else(|| panic!("no arrival:\n{log}"));
-    // The human log format may colour field names: drop the ANSI escapes first.
-    let mut plain = String::new();
-    let mut chars = line.chars();
-    while let Some(c) = chars.next() {
-        if c == '\u{1b}' {
-            chars.by_ref().find(|c| c.is_ascii_alphabetic());
-        } else {
-            plain.push(c);
-        }
-    }
-    let value = plain.split("driven_m=").nth(1).and_then(|v| v.split_whitespace().next());
-    value.and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("no driven_m in {plain}"))
-}
-
-#[test]
-fn the_supervised_ugv_drives_around_a_wall_to_the_victim() {
-    // A 30 m LiDAR window (a real one sees farther than the paper's 10 m): the wall is seen
-    // while the vehicle can still turn (4.2 m turning radius, no reversing).
-    let log = mission(30.0, false);
-    assert!(!log.contains("recovery done"), "no recovery should be needed:\n{log}");
-    // The lock-step mission of the same flow on the same world, start and LiDAR (the
-    // simulator's Local setting: LiDAR only) drives the same way: both succeed, and the
-    // distances agree within 5 %.
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("world.toml");
-    std::fs::write(&file, WORLD).unwrap();
-    let world = glide_sim::World::load(&file).unwrap();
-    let cfg = glide_sim::SimConfig {
-        setting: glide_sim::Setting::Local,
-        start_jitter_m: 0.0,
-        lidar_window_m: 30.0,
-        ..glide_sim::SimConfig::default()
-    };
-    let truth = glide_sim::TruthGrid::new(&world, 0.5);
-    let (lock_step, _) = glide_sim::run_mission(&world, &truth, &cfg, glide_sim::RunOptions::default());
-    assert!(lock_step.success, "{lock_step:?}");
-    let live = driven_m(&log);
-    let gap = (live - lock_step.distance_m).abs() / lock_step.distance_m;
-    eprintln!("driven: live {live:.2} m, lock-step {:.2} m", lock_step.distance_m);
-    assert!(gap <= 0.05, "live {live:.1} m, lock-step {:.1} m: {:.1} % apart", lock_step.distance_m, gap * 100.0);
 }
 
 #[test]

@@ -108,3 +108,20 @@ pub(crate) fn stop(mut guard: Guard) {
         std::thread::sleep(Duration::from_millis(50));
     }
 }
+
+/// The distance the live world's judge logged when the vehicle's centre reached the victim.
+pub(crate) fn driven_m(log: &str) -> f64 {
+    let line = log.lines().find(|l| l.contains("reached a victim")).unwrap_or_else(|| panic!("no arrival:\n{log}"));
+    // The human log format may colour field names: drop the ANSI escapes first.
+    let mut plain = String::new();
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            chars.by_ref().find(|c| c.is_ascii_alphabetic());
+        } else {
+            plain.push(c);
+        }
+    }
+    let value = plain.split("driven_m=").nth(1).and_then(|v| v.split_whitespace().next());
+    value.and_then(|v| v.parse().ok()).unwrap_or_else(|| panic!("no driven_m in {plain}"))
+}
