@@ -47,6 +47,14 @@ pub(crate) enum FleetError {
     /// The run directory, a port, a process.
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// Another launcher runs in the run directory.
+    #[error("a fleet is already running in {} (launcher pid {pid}; `glide fleet stop --out {}` ends it)", dir.display(), dir.display())]
+    Busy {
+        /// The run directory.
+        dir: std::path::PathBuf,
+        /// The other launcher.
+        pid: u32,
+    },
     /// No loopback port for a vehicle.
     #[error("{0}")]
     Port(#[from] glide_runtime::ports::NoFreePort),
@@ -74,9 +82,30 @@ struct Report<'a> {
     date: String,
 }
 
+/// Make `dir` ready for a new mission: refused while another launcher runs in it; the
+/// outboxes and journals of a previous run (`state/`) are removed, so that its victims and
+/// obstacle reports are not delivered again into this one.
+fn fresh_run_dir(dir: &std::path::Path) -> Result<(), FleetError> {
+    let pid_file = dir.join("fleet.pid");
+    if let Some(pid) = std::fs::read_to_string(&pid_file).ok().and_then(|s| s.trim().parse::<u32>().ok()) {
+        let cmdline = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        let is_launcher = cmdline.split(|b| *b == 0).any(|arg| arg == b"fleet");
+        if pid != std::process::id() && is_launcher {
+            return Err(FleetError::Busy { dir: dir.to_path_buf(), pid });
+        }
+    }
+    let state = dir.join("state");
+    if state.exists() {
+        tracing::info!(dir = %state.display(), "a new mission: removing the previous run's outboxes and journals");
+        std::fs::remove_dir_all(&state)?;
+    }
+    Ok(())
+}
+
 /// Run the fleet mission; `Ok(true)` when every victim was reached.
 pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> Result<bool, FleetError> {
     let world = World::load(&opts.world)?;
+    fresh_run_dir(&opts.run_dir)?;
     std::fs::create_dir_all(opts.run_dir.join("rt"))?;
     std::fs::write(opts.run_dir.join("fleet.pid"), std::process::id().to_string())?;
     // The vehicles bind these once started: ports no `bind(0)` meanwhile can be handed.
@@ -353,4 +382,39 @@ fn machine() -> String {
 /// Now, UTC, for result files.
 fn date() -> String {
     humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_new_run_removes_the_last_runs_state_and_refuses_a_running_launcher() {
+        let dir = tempfile::tempdir().unwrap();
+        let outbox = dir.path().join("state").join("uav-search");
+        std::fs::create_dir_all(&outbox).unwrap();
+        std::fs::write(outbox.join("outbox.redb"), b"a victim of the last mission").unwrap();
+        // A stale pid file: that process is gone (or is not a launcher).
+        std::fs::write(dir.path().join("fleet.pid"), "1").unwrap();
+        fresh_run_dir(dir.path()).unwrap();
+        assert!(!dir.path().join("state").exists());
+
+        // A launcher still running there: refused, nothing removed.
+        std::fs::create_dir_all(&outbox).unwrap();
+        let mut other = std::process::Command::new("sh").args(["-c", "sleep 30; true", "fleet"]).spawn().unwrap();
+        std::fs::write(dir.path().join("fleet.pid"), other.id().to_string()).unwrap();
+        // Until its exec, the child's command line is this test's.
+        let end = std::time::Instant::now() + Duration::from_secs(10);
+        while !std::fs::read_to_string(format!("/proc/{}/cmdline", other.id())).unwrap_or_default().contains("fleet") {
+            assert!(std::time::Instant::now() < end, "the child did not start");
+            std::thread::yield_now();
+        }
+        let refused = fresh_run_dir(dir.path());
+        other.kill().unwrap();
+        other.wait().unwrap();
+        let e = refused.unwrap_err();
+        assert!(matches!(e, FleetError::Busy { pid, .. } if pid == other.id()), "{e}");
+        assert!(e.to_string().contains("glide fleet stop"), "{e}");
+        assert!(outbox.exists());
+    }
 }
