@@ -43,7 +43,7 @@ pub(crate) const TASKS_CHILD: &str = "tasks";
 pub(crate) struct UavParts {
     /// In start order.
     pub(crate) children: Vec<ChildSpec>,
-    /// Hold position (PX4 AUTO.LOITER).
+    /// Hold position (PX4 AUTO.LOITER), unless PX4 returns or lands.
     pub(crate) hold: Arc<dyn SafeState>,
     /// The scout's task forwarder's peer, to bind once the tree exists.
     pub(crate) autopilot: Peer<AutopilotMsg>,
@@ -97,7 +97,8 @@ pub(crate) fn children(
     if cfg.autopilot.mission.enabled {
         handle.set_mission(mission(cfg)?);
     }
-    let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?);
+    // The hold reads the bridge's core: a return in progress is not overridden by loiter.
+    let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?.with_core(handle.clone()));
     let mut children = Vec::new();
     if hardware == Hardware::Simulated {
         // The simulated flight controller answers as the system the config names.

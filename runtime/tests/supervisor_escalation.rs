@@ -164,3 +164,69 @@ async fn a_nested_supervisor_escalates_to_its_parent() {
     tree.shutdown().await.unwrap();
     assert_eq!(journal.take(), ["stop tracking", "stop planner", "stop heartbeat"]);
 }
+
+/// `heartbeat`, `world` (runs through the safe state, as the simulated world does), `dbw`.
+fn tree_with_a_world(hook: &RecordingHook, journal: &Journal) -> SupervisionTree {
+    let spec = SupervisorSpec::new(Strategy::OneForOne)
+        .with_backoff(Backoff::NONE)
+        .with_intensity(RestartIntensity { max_restarts: 1, period: Duration::from_secs(3600) })
+        .child(probe("heartbeat", RestartType::Permanent, journal, StartPlan::default()))
+        .child(probe("world", RestartType::Permanent, journal, StartPlan::default()).runs_through_safe_state())
+        .child(probe("dbw", RestartType::Permanent, journal, StartPlan::default()));
+    SupervisionTree::new("ugv", spec, Arc::new(hook.clone()), Hardware::Simulated).unwrap()
+}
+
+#[tokio::test]
+async fn a_child_that_runs_through_the_safe_state_outlasts_a_hold_and_its_reset() {
+    let (hook, journal) = (RecordingHook::default(), Journal::default());
+    let tree = tree_with_a_world(&hook, &journal);
+    tree.start().await.unwrap();
+    journal.take();
+    let world = tree.registry().handle::<ProbeMsg>("world").unwrap();
+    world.send(ProbeMsg::Add(2)).unwrap();
+    tree.hold().await.unwrap();
+    assert_eq!(journal.take(), ["stop dbw", "stop heartbeat"], "the world is not stopped");
+    assert!(eventually(|| hook.engaged.load(Ordering::SeqCst) == 1));
+    // It goes on running and taking messages; the others refuse them.
+    world.send(ProbeMsg::Add(3)).unwrap();
+    assert_eq!(world.call(ProbeMsg::Get, DEADLINE).await.unwrap(), 5);
+    assert!(tree.registry().handle::<ProbeMsg>("dbw").unwrap().send(ProbeMsg::Add(1)).is_err());
+    let st = tree.registry().status_of("world").unwrap();
+    assert_eq!((st.state, st.incarnation), (ChildState::Running, 1));
+    assert_eq!(tree.registry().status_of("dbw").unwrap().state, ChildState::Escalated);
+    // The reset starts the others again around it, in order; the world keeps its state.
+    tree.reset().await.unwrap();
+    assert_eq!(journal.take(), ["start heartbeat", "start dbw"]);
+    assert_eq!(world.call(ProbeMsg::Get, DEADLINE).await.unwrap(), 5);
+    assert_eq!(tree.registry().status_of("world").unwrap().incarnation, 1);
+    // Shutdown stops it with the rest, in reverse order.
+    tree.shutdown().await.unwrap();
+    assert_eq!(journal.take(), ["stop dbw", "stop world", "stop heartbeat"]);
+}
+
+#[tokio::test]
+async fn a_child_that_runs_through_the_safe_state_outlasts_an_escalation() {
+    let (hook, journal) = (RecordingHook::default(), Journal::default());
+    let tree = tree_with_a_world(&hook, &journal);
+    let mut events = tree.subscribe();
+    tree.start().await.unwrap();
+    let dbw = tree.registry().handle::<ProbeMsg>("dbw").unwrap();
+    dbw.send(ProbeMsg::Panic).unwrap();
+    started(&mut events, "ugv/dbw", 2).await;
+    journal.take();
+    dbw.send(ProbeMsg::Panic).unwrap();
+    wait_for(&mut events, |e| matches!(e, TreeEvent::Escalated { supervisor, .. } if supervisor == "ugv")).await;
+    assert_eq!(journal.take(), ["stop heartbeat"]);
+    let world = tree.registry().handle::<ProbeMsg>("world").unwrap();
+    world.send(ProbeMsg::Add(7)).unwrap();
+    assert_eq!(world.call(ProbeMsg::Get, DEADLINE).await.unwrap(), 7);
+    assert_eq!(tree.registry().status_of("world").unwrap().state, ChildState::Running);
+    // A failure of the world while the safe state holds: it stays down until the reset.
+    world.send(ProbeMsg::Panic).unwrap();
+    wait_for(&mut events, |e| matches!(e, TreeEvent::Stopped { path } if path == "ugv/world")).await;
+    assert_eq!(tree.mode(), TreeMode::SafeState);
+    tree.reset().await.unwrap();
+    assert_eq!(journal.take(), ["start heartbeat", "start world", "start dbw"]);
+    assert_eq!(world.call(ProbeMsg::Get, DEADLINE).await.unwrap(), 0);
+    tree.shutdown().await.unwrap();
+}

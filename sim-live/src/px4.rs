@@ -58,7 +58,8 @@ fn bridge_addr(connection: &str) -> Result<SocketAddr, String> {
 /// fleet's `datum`, at `start` (`[live] start`: x, y, heading in degrees), `airborne_m` above
 /// the ground (`[live] airborne_m`), its receiver erring by `gnss`, its flight battery
 /// `battery` (`[live.battery]`). With a `tap`, the airframe's true pose is written there at
-/// every step (for the rendered camera).
+/// every step (for the rendered camera). It runs through the tree's safe state, as the
+/// aircraft would: the hold then talks to this twin on the same port the bridge used.
 pub fn px4_child(
     connection: String,
     datum: glide_runtime::config::Datum,
@@ -73,6 +74,7 @@ pub fn px4_child(
         let cfg = SimPx4Config { datum, system_id, gnss, battery: battery.clone(), ..SimPx4Config::default() };
         Ok((Px4SimActor, (bridge, cfg, at, tap.clone(), ctx.panels().clone())))
     })
+    .runs_through_safe_state()
 }
 
 struct Px4SimActor;

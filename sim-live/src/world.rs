@@ -1,4 +1,10 @@
 //! The `world` child: steps the simulated vehicle and its sensors on the wall clock.
+//!
+//! It stands in for the physical world, so it runs through the tree's safe state (an
+//! escalation or `glide hold`): the cart goes on moving under whatever its PACMOD twin
+//! applies, and the safe state's brake frames stop it with physics, as on the real cart.
+//! Meanwhile the stopped pipeline is not fed (`senses = "direct"`): the vehicle's own pose
+//! and LiDAR adapters, which it plays, are stopped too.
 
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -12,7 +18,7 @@ use glide_messages::wire::VehicleMode;
 use glide_messages::Point2;
 use glide_roles::ugv::UgvOutput;
 use glide_runtime::config::UgvParams;
-use glide_runtime::supervisor::{ChildSpec, PanelBoard, RestartType, StartError};
+use glide_runtime::supervisor::{ChildSpec, PanelBoard, RestartType, StartError, TreeMode, TreeView};
 use glide_sim::sensors::lidar_window;
 use glide_sim::vehicle::{Actuation, BicycleModel};
 use glide_sim::{TruthGrid, World};
@@ -63,6 +69,8 @@ struct LiveShared {
     pop_up: Arc<Mutex<Option<Vec<Point2>>>>,
     /// Half the cart's length, metres.
     half_length_m: f64,
+    /// World time stepped, microseconds (across restarts).
+    clock_us: AtomicU64,
     /// The senses thread's CPU time, packets and NMEA sentences sent (across restarts).
     senses_cpu_us: Arc<AtomicU64>,
     packets_sent: Arc<AtomicU64>,
@@ -104,6 +112,8 @@ struct Reached {
 #[derive(serde::Serialize)]
 struct WorldPanel<'a> {
     world: &'a str,
+    /// World time stepped so far, seconds (it advances while the safe state holds too).
+    clock_s: f64,
     x: f64,
     y: f64,
     heading_rad: f64,
@@ -154,7 +164,8 @@ pub struct WorldSetup {
 
 /// The world child for `setup`, on the vehicle's simulated PACMOD. The world is loaded at
 /// the first start (a bad file fails the child like a missing device); the vehicle keeps
-/// its place across restarts of this child, as a real one would.
+/// its place across restarts of this child, as a real one would, and it runs through the
+/// tree's safe state (see the module's documentation).
 pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: StateBoard) -> ChildSpec {
     let WorldSetup { live, ugv, resolution_m, arrival_radius_m, packets } = setup;
     let packets = packets.filter(|_| live.senses == Senses::Packets);
@@ -178,8 +189,9 @@ pub fn child(setup: WorldSetup, pacmod: SharedPacmod, out: VehicleOut, board: St
                 s
             }
         };
-        Ok((WorldActor, (s, ctx.panels().clone())))
+        Ok((WorldActor, (s, ctx.panels().clone(), ctx.tree().clone())))
     })
+    .runs_through_safe_state()
 }
 
 fn load(
@@ -211,6 +223,7 @@ fn load(
         truth_now: Arc::default(),
         pop_up: Arc::default(),
         half_length_m: ugv.length_m / 2.0,
+        clock_us: AtomicU64::new(0),
         senses_cpu_us: Arc::default(),
         packets_sent: Arc::default(),
         sentences_sent: Arc::default(),
@@ -236,6 +249,8 @@ struct WorldState {
     next_report: Instant,
     next_panel: Instant,
     panels: PanelBoard,
+    /// The tree's mode: the pipeline is not fed while the safe state holds.
+    tree: TreeView,
     lidar: LidarWindow,
     colliding: bool,
     timer: JoinHandle<()>,
@@ -248,12 +263,12 @@ struct WorldState {
 impl Actor for WorldActor {
     type Msg = WorldMsg;
     type State = WorldState;
-    type Arguments = (Arc<LiveShared>, PanelBoard);
+    type Arguments = (Arc<LiveShared>, PanelBoard, TreeView);
 
     async fn pre_start(
         &self,
         myself: ActorRef<WorldMsg>,
-        (shared, panels): Self::Arguments,
+        (shared, panels, tree): Self::Arguments,
     ) -> Result<WorldState, ActorProcessingErr> {
         let period = Duration::from_secs_f64(1.0 / shared.cfg.rate_hz);
         let timer = tokio::spawn(async move {
@@ -309,6 +324,7 @@ impl Actor for WorldActor {
             next_report: now + REPORT_PERIOD,
             next_panel: now,
             panels,
+            tree,
             lidar: LidarWindow::new(empty),
             colliding: false,
             timer,
@@ -335,7 +351,8 @@ impl Actor for WorldActor {
                 let dt = now.duration_since(st.last).min(MAX_STEP).as_secs_f64();
                 st.last = now;
                 step(st, dt, now);
-                if st.shared.cfg.engage && now >= st.next_engage {
+                let held = st.tree.mode() == TreeMode::SafeState;
+                if st.shared.cfg.engage && !held && now >= st.next_engage {
                     st.next_engage = now + ENGAGE_PERIOD;
                     engage_if_standing_by(&st.shared).await;
                 }
@@ -348,6 +365,9 @@ impl Actor for WorldActor {
 /// Move the vehicle `dt` under what PACMOD applies, and publish pose and LiDAR.
 fn step(st: &mut WorldState, dt: f64, now: Instant) {
     let s = &st.shared;
+    let clock_us = s.clock_us.fetch_add((dt * 1e6) as u64, Ordering::Relaxed) + (dt * 1e6) as u64;
+    // The pose and LiDAR adapters the world plays are stopped while the safe state holds.
+    let feed = st.tree.mode() != TreeMode::SafeState;
     let (pose, speed, footprint, enabled, driven_m, brake) = {
         let mut pacmod = s.pacmod.lock();
         let a = pacmod.actuators();
@@ -368,7 +388,7 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         *s.truth_now.lock().unwrap_or_else(|p| p.into_inner()) =
             Some(Truth { t_us, pose, speed_mps: speed, yaw_rate, driven_m });
         pop_up(s, pose, driven_m, &footprint);
-    } else {
+    } else if feed {
         (s.vehicle_out.senses)(UgvOutput::Pose { pose, speed_mps: speed });
     }
     let (sin, cos) = pose.heading_rad.sin_cos();
@@ -378,7 +398,7 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         velocity_mps: [(speed * cos) as f32, (speed * sin) as f32, 0.0],
         mode: if enabled { VehicleMode::Autonomous } else { VehicleMode::Standby },
     });
-    if s.packets.is_none() && now >= st.next_lidar {
+    if s.packets.is_none() && feed && now >= st.next_lidar {
         st.next_lidar = now + Duration::from_secs_f64(1.0 / s.cfg.lidar_rate_hz);
         lidar_window(&s.truth, pose.position(), s.cfg.lidar_window_m, &mut st.lidar);
         (s.vehicle_out.senses)(UgvOutput::Lidar(st.lidar.clone()));
@@ -419,6 +439,7 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
         st.next_panel = now + PANEL_PERIOD;
         let panel = WorldPanel {
             world: &s.world.name,
+            clock_s: clock_us as f64 * 1e-6,
             x: pose.x,
             y: pose.y,
             heading_rad: pose.heading_rad,
@@ -464,5 +485,103 @@ async fn engage_if_standing_by(s: &LiveShared) {
         }
         Ok(_) => {}
         Err(e) => tracing::debug!(error = %e, "live world: no drive-by-wire status"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glide_drive_by_wire::actor::{FirmwareMemory, UgvBrakeHold};
+    use glide_drive_by_wire::DriveByWireConfig;
+    use glide_messages::local::ControlCommand;
+    use glide_runtime::clock::monotonic_us;
+    use glide_runtime::supervisor::{Hardware, Strategy, SupervisionTree, SupervisorSpec};
+
+    /// Liveness deadline on the real clock: generous, never a speed assertion.
+    const DEADLINE: Duration = Duration::from_secs(60);
+
+    /// The world panel's clock (seconds) and the cart's speed (m/s).
+    fn clock_and_speed(tree: &SupervisionTree) -> Option<(f64, f64)> {
+        let panels = tree.panels().snapshot();
+        let p = panels.get(PANEL)?;
+        Some((p["clock_s"].as_f64()?, p["speed_mps"].as_f64()?))
+    }
+
+    /// Poll the world's panel until `done` holds.
+    async fn until(tree: &SupervisionTree, what: &str, mut done: impl FnMut(f64, f64) -> bool) -> (f64, f64) {
+        let end = Instant::now() + DEADLINE;
+        loop {
+            if let Some((clock, speed)) = clock_and_speed(tree) {
+                if done(clock, speed) {
+                    return (clock, speed);
+                }
+            }
+            assert!(Instant::now() < end, "{what}: not within {DEADLINE:?} ({:?})", clock_and_speed(tree));
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn under_a_hold_the_world_runs_on_and_the_cart_brakes_to_a_stop() {
+        let (pacmod, memory) = (SharedPacmod::new(), FirmwareMemory::default());
+        let (dbw_cfg, ugv) = (DriveByWireConfig::default(), UgvParams::default());
+        let dbw = Peer::<DbwPeerMsg>::named(glide_drive_by_wire::actor::CHILD_NAME);
+        let setup = WorldSetup {
+            live: LiveConfig { senses: Senses::Direct, ..LiveConfig::default() },
+            ugv: ugv.clone(),
+            resolution_m: 0.2,
+            arrival_radius_m: 1.0,
+            packets: None,
+        };
+        let out = VehicleOut { senses: Arc::new(|_| {}), dbw: dbw.clone() };
+        let spec = SupervisorSpec::new(Strategy::OneForOne)
+            .child(glide_drive_by_wire::actor::child(
+                dbw_cfg.clone(),
+                ugv.clone(),
+                memory.clone(),
+                Some(pacmod.clone()),
+            ))
+            .child(child(setup, pacmod.clone(), out, StateBoard::new()));
+        let brake_hold = UgvBrakeHold::new(dbw_cfg, ugv, memory, Some(pacmod.clone()));
+        let tree = SupervisionTree::new("ugv", spec, Arc::new(brake_hold), Hardware::Simulated).unwrap();
+        dbw.bind(tree.registry()).unwrap();
+        tree.start().await.unwrap();
+        // The world engages drive-by-wire; tracking's commands (here the test's) drive the cart.
+        let driving = {
+            let dbw = dbw.clone();
+            tokio::spawn(async move {
+                let mut every = tokio::time::interval(Duration::from_millis(50));
+                loop {
+                    every.tick().await;
+                    let command = ControlCommand {
+                        stamp_us: monotonic_us(),
+                        target_speed_mps: 3.0,
+                        road_wheel_angle_rad: 0.0,
+                        brake: 0.0,
+                    };
+                    dbw.send(DbwPeerMsg::Input(DbwMsg::Command(command)));
+                }
+            })
+        };
+        until(&tree, "the cart at speed", |_, speed| speed > 2.0).await;
+        tree.hold().await.unwrap();
+        driving.abort();
+        let (held_at, speed_at_hold) = clock_and_speed(&tree).unwrap();
+        assert!(speed_at_hold > 1.5, "{speed_at_hold}");
+        // The world steps on: the brake hold's frames bring the cart to rest with physics,
+        // the speed never rising on the way, and it stays at rest while the clock runs.
+        let mut last = speed_at_hold;
+        let (stopped_at, _) = until(&tree, "the cart at rest", |_, speed| {
+            assert!(speed.abs() <= last.abs() + 1e-3, "the speed rose under the brake: {last} → {speed}");
+            last = speed;
+            speed.abs() < 0.01
+        })
+        .await;
+        assert!(stopped_at > held_at, "the cart stopped in world time ({held_at} → {stopped_at} s)");
+        let (later, speed) = until(&tree, "the clock running on", |clock, _| clock > stopped_at + 1.0).await;
+        assert!(speed.abs() < 0.01, "moved again at {later} s: {speed} m/s");
+        assert!(pacmod.lock().actuators().brake > 0.0, "PACMOD brakes for the hold");
+        assert_eq!(tree.registry().status_of(CHILD_NAME).unwrap().incarnation, 1);
+        tree.shutdown().await.unwrap();
     }
 }

@@ -5,9 +5,10 @@
 //! the same way, with no sockets and no runtime.
 
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame as CoordinateFrame, MavMessage, MavModeFlag, MavParamType, MavSensorOrientation,
-    MavState, MavType, PositionTargetTypemask, COMMAND_LONG_DATA, HEARTBEAT_DATA, MISSION_CLEAR_ALL_DATA,
-    MISSION_COUNT_DATA, PARAM_REQUEST_READ_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA, TIMESYNC_DATA,
+    MavAutopilot, MavCmd, MavFrame as CoordinateFrame, MavMessage, MavMissionResult, MavModeFlag, MavParamType,
+    MavSensorOrientation, MavState, MavType, PositionTargetTypemask, COMMAND_LONG_DATA, HEARTBEAT_DATA,
+    MISSION_ACK_DATA, MISSION_CLEAR_ALL_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_INT_DATA, MISSION_REQUEST_LIST_DATA,
+    PARAM_REQUEST_READ_DATA, SET_POSITION_TARGET_LOCAL_NED_DATA, TIMESYNC_DATA,
 };
 use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader};
 use nalgebra::Vector3;
@@ -25,6 +26,7 @@ use crate::link_state::{ClockMode, LinkState, SystemLock};
 use crate::mission::controller::{
     is_auto_mission, MissionSend, Px4Heartbeat, PX4_AUTO_SUB_MODE_MISSION, PX4_MAIN_MODE_AUTO,
 };
+use crate::mission::readback::ReadbackSend;
 use crate::mission::upload::UploadSend;
 use crate::mission::{Mission, MissionController};
 use crate::offboard::{OffboardCommand, OffboardController, OffboardInputs, VehicleStatus};
@@ -218,6 +220,11 @@ impl AutopilotCore {
             ClockMode::ReceiveTime => Some(self.cfg.receive_time_error_s),
             ClockMode::Waiting => None,
         }
+    }
+
+    /// PX4's newest heartbeat, however old: armed, and its custom mode.
+    pub fn px4_mode(&self) -> Option<(bool, u32)> {
+        self.latest.heartbeat.as_ref().map(|(_, armed, custom_mode)| (*armed, *custom_mode))
     }
 
     /// The latest GPS_RAW_INT fix type (MAVLink `GPS_FIX_TYPE`), if one arrived.
@@ -498,6 +505,15 @@ impl AutopilotCore {
                 let send = self.mission.on_ack(a.mavtype, now_us)?;
                 return self.mission_message(send);
             }
+            // The read-back of the mission PX4 flies when we connect.
+            MavMessage::MISSION_COUNT(c) if self.addressed_to_us(c.target_system, c.target_component) => {
+                let send = self.mission.on_px4_count(c.count, now_us)?;
+                return self.mission_message(send);
+            }
+            MavMessage::MISSION_ITEM_INT(item) if self.addressed_to_us(item.target_system, item.target_component) => {
+                let send = self.mission.on_px4_item(&item, now_us)?;
+                return self.mission_message(send);
+            }
             MavMessage::MISSION_CURRENT(c) => self.mission.on_current(c.seq),
             MavMessage::MISSION_ITEM_REACHED(r) => self.mission.on_reached(r.seq),
             _ => {}
@@ -532,6 +548,24 @@ impl AutopilotCore {
                 tracing::info!("arming for the mission");
                 command(sys, comp, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, 0.0])
             }
+            MissionSend::Readback(ReadbackSend::RequestList) => {
+                MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+                    target_system: sys,
+                    target_component: comp,
+                })
+            }
+            MissionSend::Readback(ReadbackSend::RequestItem(seq)) => {
+                MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+                    seq,
+                    target_system: sys,
+                    target_component: comp,
+                })
+            }
+            MissionSend::Readback(ReadbackSend::Ack) => MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+                target_system: sys,
+                target_component: comp,
+                mavtype: MavMissionResult::MAV_MISSION_ACCEPTED,
+            }),
         })
     }
 

@@ -1,63 +1,48 @@
 //! The UAV's safe state: hold position (PX4 AUTO.LOITER), for the supervision tree's root
-//! escalation.
+//! escalation and the operator's hold, unless PX4 is on its way home or down.
 //!
-//! When the root supervisor escalates, the actors have stopped, so this hook opens its own
-//! (blocking) MAVLink connection from the same config and, once a second until the operator
-//! resets, sends a HEARTBEAT and MAV_CMD_DO_SET_MODE to AUTO.LOITER. PX4's own offboard-loss
+//! When the safe state engages, the actors stop, so this hook opens its own (blocking)
+//! MAVLink connection from the same config. Once a second until the operator resets, it
+//! sends a HEARTBEAT and what [`HoldDecision`] says: MAV_CMD_DO_SET_MODE to AUTO.LOITER,
+//! or nothing while PX4 reports AUTO.RTL / AUTO.LAND or the companion's low-battery return
+//! was accepted (loitering would keep a nearly empty aircraft in the air), or the
+//! companion's unaccepted return command again. It reads PX4's heartbeats on the same
+//! connection, starting from what the bridge's core last heard. PX4's own offboard-loss
 //! failsafe (COM_OF_LOSS_T, COM_OBL_RC_ACT) would also act when setpoints stop; this makes
 //! the intended action explicit instead of depending on those parameters.
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use glide_runtime::supervisor::{OperatorReset, SafeState};
-use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavMessage, MavModeFlag, MavState, MavType, COMMAND_LONG_DATA, HEARTBEAT_DATA,
-};
-use mavlink::{MAVLinkMessageRaw, MavConnection, MavHeader};
+use mavlink::dialects::common::MavMessage;
+use mavlink::error::MessageReadError;
+use mavlink::{ConnectionAddress, MAVLinkMessageRaw, MavConnection, MavHeader};
 
+use crate::actor::AutopilotHandle;
+use crate::battery::ReturnState;
+use crate::clock::monotonic_us;
 use crate::codec::{self, Signer};
 use crate::config::AutopilotConfig;
+use crate::hold_decision::{HoldDecision, HoldNote, Px4Mode, ReturnSeen};
 use crate::signing::{KeyFileError, SigningKey};
+use crate::vehicle_state::px4_mode_name;
 
-/// PX4 main mode AUTO and its LOITER sub-mode (px4_custom_mode.h).
-pub const PX4_MAIN_MODE_AUTO: f32 = 4.0;
-/// PX4 AUTO sub-mode LOITER.
-pub const PX4_AUTO_SUB_MODE_LOITER: f32 = 3.0;
+/// How often the hold steps its decision (it sends once a second; a heartbeat heard in
+/// between is acted on this soon).
+const STEP: Duration = Duration::from_millis(100);
+
+/// How long a UDP receive waits, so the reader notices the release and frees the port for
+/// the bridge restarted after the reset.
+const RECEIVE_TIMEOUT: Duration = Duration::from_millis(250);
 
 /// The hold-position safe state of a UAV.
 #[derive(Debug)]
 pub struct HoldPosition {
     cfg: AutopilotConfig,
     signer: Option<Arc<Signer>>,
-}
-
-/// The frames the hold sends each second: our heartbeat and the loiter command to `target`
-/// (system, component).
-pub fn hold_messages(target: (u8, u8)) -> [MavMessage; 2] {
-    [
-        MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 0,
-            mavtype: MavType::MAV_TYPE_ONBOARD_CONTROLLER,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            base_mode: MavModeFlag::empty(),
-            system_status: MavState::MAV_STATE_CRITICAL,
-            mavlink_version: 3,
-        }),
-        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED.bits() as f32,
-            param2: PX4_MAIN_MODE_AUTO,
-            param3: PX4_AUTO_SUB_MODE_LOITER,
-            param4: 0.0,
-            param5: 0.0,
-            param6: 0.0,
-            param7: 0.0,
-            command: MavCmd::MAV_CMD_DO_SET_MODE,
-            target_system: target.0,
-            target_component: target.1,
-            confirmation: 0,
-        }),
-    ]
+    core: Option<AutopilotHandle>,
 }
 
 impl HoldPosition {
@@ -67,7 +52,55 @@ impl HoldPosition {
             Some(p) => Some(Arc::new(Signer::new(&SigningKey::load(p)?, cfg.signing.link_id, cfg.signing.required))),
             None => None,
         };
-        Ok(Self { cfg, signer })
+        Ok(Self { cfg, signer, core: None })
+    }
+
+    /// Read the bridge's `core` (it outlives the actor): where its low-battery return is,
+    /// and PX4's mode as it last heard it.
+    pub fn with_core(mut self, core: AutopilotHandle) -> Self {
+        self.core = Some(core);
+        self
+    }
+
+    fn companion_return(&self) -> ReturnState {
+        self.core.as_ref().map_or(ReturnState::Normal, |c| c.inspect(|c| c.battery().state()))
+    }
+
+    fn connect(&self) -> std::io::Result<mavlink::Connection<MavMessage>> {
+        let address = match ConnectionAddress::parse_address(&self.cfg.connection)? {
+            ConnectionAddress::Udp(udp) => ConnectionAddress::Udp(udp.read_timeout(RECEIVE_TIMEOUT)),
+            other => other,
+        };
+        mavlink::Connectable::connect::<MavMessage>(&address)
+    }
+}
+
+/// Log what the decision notes.
+fn log_note(note: HoldNote) {
+    match note {
+        HoldNote::Loiter { blind: false } => {
+            tracing::warn!("hold-position: commanding PX4 AUTO.LOITER until operator reset");
+        }
+        HoldNote::Loiter { blind: true } => {
+            tracing::warn!("hold-position: no PX4 heartbeat heard; commanding AUTO.LOITER without knowing PX4's mode")
+        }
+        HoldNote::CommandReturn => tracing::warn!(
+            "hold-position: the low-battery return to launch was not accepted yet; asking PX4 for it again \
+             instead of loitering"
+        ),
+        HoldNote::LeaveReturn(ReturnSeen::Px4Mode(mode)) => tracing::warn!(
+            px4_mode = %px4_mode_name(mode),
+            "hold-position: PX4 is returning or landing; leaving its return alone (no AUTO.LOITER) until \
+             operator reset"
+        ),
+        HoldNote::LeaveReturn(ReturnSeen::CompanionAccepted) => tracing::warn!(
+            "hold-position: PX4 accepted the low-battery return to launch; leaving it alone (no AUTO.LOITER) \
+             until operator reset"
+        ),
+        HoldNote::Px4LeftReturn(mode) => tracing::warn!(
+            px4_mode = %px4_mode_name(mode),
+            "hold-position: PX4 left its return (a pilot, a ground station, or landed); still commanding nothing"
+        ),
     }
 }
 
@@ -78,9 +111,11 @@ impl SafeState for HoldPosition {
 
     fn hold(&self, reset: &OperatorReset) {
         let conn = loop {
-            match mavlink::connect::<MavMessage>(&self.cfg.connection) {
+            match self.connect() {
                 Ok(c) => break Arc::new(c),
                 Err(e) => {
+                    // Also while the bridge, stopped after the safe state engaged, still
+                    // holds a `udpin` port.
                     tracing::error!(%e, connection = %self.cfg.connection, "hold-position: cannot open the autopilot link; retrying");
                     if reset.wait_timeout(Duration::from_secs(1)) {
                         return;
@@ -88,31 +123,78 @@ impl SafeState for HoldPosition {
                 }
             }
         };
-        // `udpin` answers the last sender: keep receiving so the peer address is known. The
-        // reader blocks in recv and ends with the process.
-        {
-            let conn = conn.clone();
-            std::thread::spawn(move || while conn.recv_raw().is_ok() {});
-        }
         // 0 = broadcast: any autopilot on the link holds.
         let target = (self.cfg.target_system_id, self.cfg.target_component_id);
+        let known = self
+            .core
+            .as_ref()
+            .and_then(|c| c.inspect(|c| c.px4_mode()).map(|(armed, custom_mode)| Px4Mode { armed, custom_mode }));
+        let decision = Arc::new(Mutex::new(HoldDecision::new(target, known, monotonic_us())));
+        let released = Arc::new(AtomicBool::new(false));
+        // `udpin` answers the last sender: receiving also keeps the peer address known.
+        let reader = {
+            let (conn, decision, released, signer) =
+                (conn.clone(), decision.clone(), released.clone(), self.signer.clone());
+            std::thread::Builder::new()
+                .name("glide-hold-rx".into())
+                .spawn(move || receive(&*conn, &decision, &released, signer.as_deref()))
+                .map_err(|e| tracing::error!(%e, "hold-position: no reader thread; PX4's mode stays unknown"))
+                .ok()
+        };
         let mut sequence = 0u8;
-        tracing::warn!("hold-position engaged: commanding PX4 AUTO.LOITER until operator reset");
+        tracing::warn!("hold-position engaged until operator reset");
         loop {
-            for msg in hold_messages(target) {
+            let step =
+                decision.lock().unwrap_or_else(PoisonError::into_inner).step(monotonic_us(), self.companion_return());
+            if let Some(note) = step.note {
+                log_note(note);
+            }
+            for msg in &step.messages {
                 let h = MavHeader {
                     system_id: u32::from(self.cfg.system_id),
                     component_id: self.cfg.component_id,
                     sequence,
                 };
                 sequence = sequence.wrapping_add(1);
-                let raw = codec::encode(h, &msg, self.signer.as_deref());
+                let raw = codec::encode(h, msg, self.signer.as_deref());
                 if let Err(e) = conn.send_raw(&MAVLinkMessageRaw::V2(raw)) {
                     tracing::debug!(%e, "hold-position send failed");
                 }
             }
-            if reset.wait_timeout(Duration::from_secs(1)) {
+            if reset.wait_timeout(STEP) {
                 tracing::info!("hold-position released by operator reset");
+                released.store(true, Ordering::Relaxed);
+                // A UDP reader wakes within its receive timeout and lets the port go; one
+                // blocked on another link ends with its next frame.
+                if let Some(r) = reader.filter(|_| self.cfg.connection.starts_with("udp")) {
+                    let _ = r.join();
+                }
+                return;
+            }
+        }
+    }
+}
+
+/// The reader: PX4's verified frames into the decision, until released or the link fails.
+fn receive<C: MavConnection<MavMessage>>(
+    conn: &C,
+    decision: &Mutex<HoldDecision>,
+    released: &AtomicBool,
+    signer: Option<&Signer>,
+) {
+    while !released.load(Ordering::Relaxed) {
+        match conn.recv_raw() {
+            Ok(raw) => {
+                if let Ok((header, msg)) = codec::accept(&raw, signer) {
+                    decision.lock().unwrap_or_else(PoisonError::into_inner).on_message(&header, &msg);
+                }
+            }
+            Err(MessageReadError::Io(e))
+                if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {}
+            // A bad frame is dropped, as the bridge drops it.
+            Err(MessageReadError::Parse(_)) => {}
+            Err(e) => {
+                tracing::warn!(%e, "hold-position: receiving from PX4 failed; its mode is no longer followed");
                 return;
             }
         }
@@ -122,11 +204,36 @@ impl SafeState for HoldPosition {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hold_decision::is_loiter;
+    use mavlink::dialects::common::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
+
+    /// Liveness deadline on the real clock: generous, never a speed assertion.
+    const DEADLINE: Duration = Duration::from_secs(30);
+
+    /// A PX4 heartbeat in `custom_mode`, armed.
+    fn px4_heartbeat(custom_mode: u32) -> Vec<u8> {
+        let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode,
+            mavtype: MavType::MAV_TYPE_QUADROTOR,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+            base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED | MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        });
+        codec::encode_bytes(MavHeader { system_id: 1, component_id: 1, sequence: 0 }, &msg, None)
+    }
+
+    /// What the hold sent, as far as the tests tell it apart.
+    #[derive(Debug, PartialEq)]
+    enum Sent {
+        Heartbeat,
+        Loiter,
+    }
 
     #[test]
-    fn holds_until_reset_sending_loiter() {
+    fn loiters_on_px4s_heartbeat_gives_way_to_its_return_and_holds_until_reset() {
         let px4 = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-        px4.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        px4.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
         let port = px4.local_addr().unwrap().port();
         let cfg = AutopilotConfig {
             connection: format!("udpout:127.0.0.1:{port}"),
@@ -139,19 +246,33 @@ mod tests {
             let (hold, reset) = (hold.clone(), reset.clone());
             std::thread::spawn(move || hold.hold(&reset))
         };
+        // PX4 answers the hold's address with heartbeats in `mode` while `until` is false.
         let mut buf = [0u8; 512];
-        let mut loiter = false;
-        while !loiter {
-            let n = px4.recv(&mut buf).expect("the hold sends within 10 s");
-            for raw in codec::split_frames(&buf[..n]) {
-                if let Ok((_, MavMessage::COMMAND_LONG(c))) = codec::accept(&raw, None) {
-                    loiter = c.command == MavCmd::MAV_CMD_DO_SET_MODE
-                        && c.param2 == PX4_MAIN_MODE_AUTO
-                        && c.param3 == PX4_AUTO_SUB_MODE_LOITER
-                        && c.target_system == 1;
+        let mut exchange = |mode: u32, until: &mut dyn FnMut(&[Sent]) -> bool| {
+            let end = std::time::Instant::now() + DEADLINE;
+            let mut sent = Vec::new();
+            while !until(&sent) {
+                assert!(std::time::Instant::now() < end, "not within {DEADLINE:?}: {sent:?}");
+                let Ok((n, from)) = px4.recv_from(&mut buf) else { continue };
+                px4.send_to(&px4_heartbeat(mode), from).unwrap();
+                for raw in codec::split_frames(&buf[..n]) {
+                    match codec::accept(&raw, None) {
+                        Ok((_, MavMessage::HEARTBEAT(_))) => sent.push(Sent::Heartbeat),
+                        Ok((_, m)) if is_loiter(&m) => sent.push(Sent::Loiter),
+                        _ => {}
+                    }
                 }
             }
-        }
+            sent
+        };
+        const MISSION: u32 = (4 << 16) | (4 << 24);
+        const RTL: u32 = (4 << 16) | (5 << 24);
+        exchange(MISSION, &mut |s| s.contains(&Sent::Loiter));
+        // PX4 returns: at most the step already under way loiters; then heartbeats only.
+        let after = exchange(RTL, &mut |s| s.iter().filter(|m| **m == Sent::Heartbeat).count() >= 4);
+        let last_loiter = after.iter().rposition(|m| *m == Sent::Loiter);
+        let first_heartbeat = after.iter().position(|m| *m == Sent::Heartbeat);
+        assert!(last_loiter.is_none() || last_loiter < first_heartbeat.map(|h| h + 2), "{after:?}");
         assert!(!t.is_finished(), "holds until the operator resets");
         reset.raise();
         t.join().unwrap();

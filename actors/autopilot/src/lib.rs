@@ -5,7 +5,8 @@
 //! companion's monotonic clock (TIMESYNC, min-RTT); [`offboard`] streams the scout's
 //! setpoints and runs the mode/arm sequence; [`mission`] builds, uploads and starts the
 //! searcher's survey as a PX4 mission; [`battery`] sends the UAV home when its battery runs
-//! low; [`signing`] loads keys; [`codec`] frames and
+//! low; [`hold_decision`] decides what the UAV's safe state sends (hold position, unless PX4
+//! is on its way home or down); [`signing`] loads keys; [`codec`] frames and
 //! verifies; [`bridge::AutopilotCore`] ties them together, frames in and frames out.
 //! [`sim::SimPx4`] is a byte-level simulated PX4 for the lock-step simulator.
 //! [`actor`] is the thin shell on a real MAVLink connection.
@@ -23,6 +24,7 @@ pub mod frames;
 pub mod geodesy;
 #[cfg(feature = "shell")]
 pub mod hold;
+pub mod hold_decision;
 pub mod link_state;
 pub mod mission;
 pub mod offboard;

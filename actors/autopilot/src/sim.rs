@@ -245,6 +245,11 @@ impl SimPx4 {
         self.mission.downloads()
     }
 
+    /// Times its stored mission was read back to the end (MISSION_REQUEST_LIST, every item).
+    pub fn missions_read_back(&self) -> u32 {
+        self.mission.uploads()
+    }
+
     /// Where the airframe should fly now, fleet ENU: the offboard setpoint in OFFBOARD, the
     /// current mission item in AUTO.MISSION, when armed; `None`: hold where it is.
     pub fn flight_setpoint_enu_m(&self) -> Option<Vector3<f64>> {

@@ -7,6 +7,11 @@
 //! than MAV_FRAME_GLOBAL_RELATIVE_ALT is refused (MAV_MISSION_UNSUPPORTED_FRAME), and the
 //! last item is acknowledged with MAV_MISSION_ACCEPTED (again if it comes again).
 //!
+//! Upload (a ground station or a restarted companion reads the mission back):
+//! MISSION_REQUEST_LIST is answered with MISSION_COUNT, each MISSION_REQUEST_INT with that
+//! MISSION_ITEM_INT (in the `_INT` frame, as PX4 reports it; one that is not there with
+//! MAV_MISSION_INVALID_SEQUENCE), and the reader's MISSION_ACK ends it.
+//!
 //! Flight: the current item is a target (take-off: straight up from where it began; a
 //! waypoint, loiter or landing: its position; return to launch: above the origin); it is
 //! reached within the acceptance radius (the waypoint's param 2, else the configured one)
@@ -15,7 +20,8 @@
 //! does in AUTO.MISSION at the end of a mission.
 
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_ITEM_INT_DATA, MISSION_REQUEST_INT_DATA,
+    MavCmd, MavFrame, MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_INT_DATA,
+    MISSION_REQUEST_INT_DATA,
 };
 use nalgebra::Vector3;
 
@@ -40,6 +46,7 @@ pub(crate) struct SimMission {
     anchor: Option<Vector3<f64>>,
     reached: Vec<u16>,
     downloads: u32,
+    uploads: u32,
 }
 
 impl SimMission {
@@ -56,6 +63,7 @@ impl SimMission {
             anchor: None,
             reached: Vec::new(),
             downloads: 0,
+            uploads: 0,
         }
     }
 
@@ -67,6 +75,11 @@ impl SimMission {
     /// Missions accepted so far.
     pub(crate) fn downloads(&self) -> u32 {
         self.downloads
+    }
+
+    /// Read-backs of the stored mission completed so far (every item sent).
+    pub(crate) fn uploads(&self) -> u32 {
+        self.uploads
     }
 
     /// The item flown now.
@@ -134,6 +147,32 @@ impl SimMission {
                 self.store(items);
                 ack(MavMissionResult::MAV_MISSION_ACCEPTED)
             }
+            MavMessage::MISSION_REQUEST_LIST(_) => Some(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+                count: self.items.len() as u16,
+                target_system: peer.0,
+                target_component: peer.1,
+            })),
+            MavMessage::MISSION_REQUEST_INT(r) => match self.items.get(usize::from(r.seq)) {
+                Some(it) => {
+                    if usize::from(r.seq) + 1 == self.items.len() {
+                        self.uploads += 1;
+                    }
+                    // PX4 reports positions in the `_INT` frames MAVLink has since deprecated.
+                    #[allow(deprecated)]
+                    let frame = match it.frame {
+                        MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT => MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                        f => f,
+                    };
+                    Some(MavMessage::MISSION_ITEM_INT(MISSION_ITEM_INT_DATA {
+                        target_system: peer.0,
+                        target_component: peer.1,
+                        frame,
+                        current: u8::from(r.seq == self.current),
+                        ..it.clone()
+                    }))
+                }
+                None => ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE),
+            },
             _ => None,
         }
     }

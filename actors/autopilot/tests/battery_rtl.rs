@@ -1,10 +1,13 @@
 //! The low-battery return, in lock-step between the bridge's core and the simulated PX4:
 //! the simulated battery drains while the survey is flown; the companion commands return
 //! to launch once below `return_at_percent`, and PX4 flies home, lands and disarms; with
-//! the companion gone, PX4's own critical-battery failsafe does the same.
+//! the companion gone, PX4's own critical-battery failsafe does the same. When the
+//! supervision tree escalates meanwhile, the UAV's safe state (hold position) leaves a
+//! return in progress alone.
 
 use glide_autopilot::codec;
 use glide_autopilot::geodesy::FleetDatum;
+use glide_autopilot::hold_decision::{is_loiter, HoldAction, HoldDecision, Px4Mode as HeldMode};
 use glide_autopilot::mavlink_common::{MavCmd, MavMessage};
 use glide_autopilot::mission::build::survey;
 use glide_autopilot::mission::{Mission, MissionConfig, MissionPhase};
@@ -15,6 +18,7 @@ use glide_autopilot::{AutopilotConfig, AutopilotCore, BatteryConfig, ReturnState
 use glide_messages::wire::ScoutTask;
 use glide_messages::{Area, Meta, Point2, VehicleId};
 use glide_params::Datum;
+use mavlink::MavHeader;
 use nalgebra::{UnitQuaternion, Vector3};
 
 const STEP_US: u64 = 50_000;
@@ -45,6 +49,8 @@ struct Rig {
     companion: bool,
     /// Every message with its companion time: from PX4 (`true`) or to it.
     log: Vec<(u64, bool, MavMessage)>,
+    /// The safe state, once the tree escalated (the companion's actors are stopped then).
+    hold: Option<HoldDecision>,
 }
 
 impl Rig {
@@ -81,12 +87,17 @@ impl Rig {
         let core = AutopilotCore::new(cfg, &Datum::default(), None);
         let px4 = SimPx4::new(SimPx4Config { local_origin_enu_m: HOME, battery, ..Default::default() }, None);
         let (position, velocity) = (HOME, Vector3::zeros());
-        Self { core, px4, now: T0, position, velocity, task: None, companion: true, log: Vec::new() }
+        Self { core, px4, now: T0, position, velocity, task: None, companion: true, log: Vec::new(), hold: None }
     }
 
     fn deliver_to_core(&mut self, frames: Vec<Vec<u8>>) {
         for f in frames {
             self.log.extend(decode(&f).into_iter().map(|m| (self.now, true, m)));
+            if let Some(hold) = &mut self.hold {
+                for (header, msg) in codec::split_frames(&f).iter().filter_map(|r| codec::accept(r, None).ok()) {
+                    hold.on_message(&header, &msg);
+                }
+            }
             if self.companion {
                 let back = self.core.handle_bytes(&f, self.now);
                 self.deliver_to_px4(back);
@@ -130,6 +141,35 @@ impl Rig {
             let out = self.core.tick(self.now).into_iter().map(|f| f.raw_bytes().to_vec()).collect();
             self.deliver_to_px4(out);
         }
+        if let Some(hold) = &mut self.hold {
+            let companion = self.core.battery().state();
+            let cfg = AutopilotConfig::default();
+            let out = hold
+                .step(self.now, companion)
+                .messages
+                .iter()
+                .map(|m| {
+                    let h =
+                        MavHeader { system_id: u32::from(cfg.system_id), component_id: cfg.component_id, sequence: 0 };
+                    codec::encode_bytes(h, m, None)
+                })
+                .collect();
+            self.deliver_to_px4(out);
+        }
+    }
+
+    /// The supervision tree escalates now: the bridge's actor stops, and the safe state
+    /// engages with what the bridge's core last heard of PX4.
+    fn escalate(&mut self) {
+        self.companion = false;
+        let cfg = AutopilotConfig::default();
+        let known = self.core.px4_mode().map(|(armed, custom_mode)| HeldMode { armed, custom_mode });
+        self.hold = Some(HoldDecision::new((cfg.target_system_id, cfg.target_component_id), known, self.now));
+    }
+
+    /// The times of the loiter commands sent to PX4.
+    fn loiter_commands(&self) -> Vec<u64> {
+        self.log.iter().filter(|(_, from_px4, m)| !from_px4 && is_loiter(m)).map(|(t, _, _)| *t).collect()
     }
 
     fn run_until(&mut self, seconds: f64, mut done: impl FnMut(&Self) -> bool) -> bool {
@@ -330,4 +370,74 @@ fn the_scout_stops_its_setpoints_once_px4_returns_and_never_asks_for_offboard_ag
     assert_eq!(rig.core.offboard().phase(), OffboardPhase::Released);
     let d = rig.position - HOME;
     assert!(d.x.hypot(d.y) <= 2.0 && d.z.abs() < 0.3, "{:?}", rig.position);
+}
+
+#[test]
+fn an_escalation_during_the_companions_return_leaves_px4_to_fly_home_and_land() {
+    let mut rig = Rig::new(small_pack(32.0), BatteryConfig::default());
+    let returning =
+        rig.run_until(240.0, |r| r.core.battery().state() == ReturnState::Returning && r.px4.mode() == Px4Mode::Return);
+    assert!(returning, "no return: {:?}", rig.core.battery().status());
+    // Part of the way home, the tree gives up and the safe state engages.
+    rig.run_until(3.0, |_| false);
+    assert_ne!(rig.px4.return_phase(), Some(ReturnPhase::Landed), "escalated on the way home");
+    let escalated_at = rig.now;
+    rig.escalate();
+    let landed = rig.run_until(240.0, |r| r.px4.return_phase() == Some(ReturnPhase::Landed) && !r.px4.armed());
+    assert!(landed, "not landed: mode {:?} at {:?}", rig.px4.mode(), rig.position);
+    assert_eq!(rig.loiter_commands(), Vec::<u64>::new(), "the hold loitered over the return");
+    assert_eq!(rig.px4.mode(), Px4Mode::Return);
+    let d = rig.position - HOME;
+    assert!(d.x.hypot(d.y) <= 2.0 && d.z.abs() < 0.3, "{:?}", rig.position);
+    // The hold went on beating once a second, and said nothing else to PX4.
+    let held: Vec<_> = rig.log.iter().filter(|(t, from_px4, _)| *t > escalated_at && !from_px4).collect();
+    assert!(held.iter().all(|(_, _, m)| matches!(m, MavMessage::HEARTBEAT(_))), "{held:?}");
+    let seconds = (rig.now - escalated_at) / 1_000_000;
+    assert!(held.len() as u64 >= seconds && held.len() as u64 <= seconds + 2, "{} in {seconds} s", held.len());
+    assert_eq!(rig.hold.as_ref().map(HoldDecision::action), Some(HoldAction::LeaveReturn));
+}
+
+#[test]
+fn an_escalation_before_px4s_battery_failsafe_loiters_then_gives_way_to_its_return() {
+    // As with the companion killed: 20 Ah at 8.5 %, critical (7 %) after about 20 s of
+    // flight; the companion's own threshold is off.
+    let pack = SimBatteryConfig { capacity_mah: 20_000.0, initial_percent: 8.5, ..Default::default() };
+    let mut rig = Rig::new(pack, BatteryConfig { return_at_percent: 0.0, ..Default::default() });
+    assert!(rig.run_until(60.0, |r| r.core.mission().phase() == MissionPhase::Flying));
+    assert!(rig.px4.battery().remaining_percent() > 7);
+    rig.escalate();
+    // The safe state holds position while the charge lasts…
+    assert!(rig.run_until(5.0, |r| r.px4.mode() == Px4Mode::Loiter), "{:?}", rig.px4.mode());
+    // …until PX4's own failsafe sends it home; from then on nothing undoes the return.
+    let returned = rig.run_until(120.0, |r| r.px4.mode() == Px4Mode::Return);
+    assert!(returned, "no failsafe at {} %", rig.px4.battery().remaining_percent());
+    let return_at = rig.now;
+    let landed = rig.run_until(150.0, |r| !r.px4.armed());
+    assert!(landed, "{:?} at {:?}", rig.px4.return_phase(), rig.position);
+    assert_eq!((rig.px4.mode(), rig.px4.return_phase()), (Px4Mode::Return, Some(ReturnPhase::Landed)));
+    let d = rig.position - HOME;
+    assert!(d.x.hypot(d.y) <= 2.0 && d.z.abs() < 0.3, "{:?}", rig.position);
+    let loiters = rig.loiter_commands();
+    assert!(!loiters.is_empty());
+    assert!(loiters.iter().all(|t| *t < return_at), "loitered over the return: {loiters:?} (return at {return_at})");
+    assert!(rig.rtl_commands().is_empty());
+}
+
+#[test]
+fn an_escalation_mid_survey_with_charge_to_spare_holds_position() {
+    let mut rig = Rig::new(small_pack(90.0), BatteryConfig::default());
+    assert!(rig.run_until(60.0, |r| r.core.mission().phase() == MissionPhase::Flying && r.position.z > HOME.z + 5.0));
+    rig.escalate();
+    let escalated_at = rig.now;
+    assert!(rig.run_until(5.0, |r| r.px4.mode() == Px4Mode::Loiter), "{:?}", rig.px4.mode());
+    rig.run_until(2.0, |_| false);
+    let here = rig.position;
+    rig.run_until(8.0, |_| false);
+    assert_eq!(rig.px4.mode(), Px4Mode::Loiter);
+    assert!((rig.position - here).norm() < 0.1, "{here:?} → {:?}", rig.position);
+    // Once a second (the first at the first step, on the bridge's last heartbeat).
+    let loiters = rig.loiter_commands();
+    let seconds = (rig.now - escalated_at) / 1_000_000;
+    assert!(loiters.len() as u64 >= seconds && loiters.len() as u64 <= seconds + 2, "{loiters:?}");
+    assert_eq!(loiters[0], escalated_at + STEP_US);
 }

@@ -235,3 +235,74 @@ fn an_autopilot_that_never_answers_fails_the_upload_after_the_retries() {
     let why = rig.core.mission().status().unwrap().failure.unwrap();
     assert!(why.contains("MISSION_COUNT after 6 attempts"), "{why}");
 }
+
+impl Rig {
+    /// The companion restarts as a new process part-way: a fresh core with `mission`, the
+    /// same PX4 flying on; the record of what was sent starts again.
+    fn restart_companion(&mut self, mission: Mission) {
+        let cfg = AutopilotConfig {
+            mission: MissionConfig { enabled: true, auto_arm: true, ..Default::default() },
+            ..Default::default()
+        };
+        self.core = AutopilotCore::new(cfg, &Datum::default(), None);
+        self.core.set_mission(mission);
+        self.sent.clear();
+    }
+
+    /// Mission messages the bridge sent that change PX4's mission.
+    fn uploads_sent(&self) -> usize {
+        self.sent
+            .iter()
+            .filter(|(to, m)| {
+                *to == To::Px4 && matches!(m, MavMessage::MISSION_COUNT(_) | MavMessage::MISSION_ITEM_INT(_))
+            })
+            .count()
+    }
+}
+
+#[test]
+fn a_restarted_companion_finds_px4_flying_its_survey_and_leaves_it_flying() {
+    let mission = field_mission();
+    let mut rig = Rig::new(mission.clone(), SimPx4Config::default());
+    assert!(rig.run_until(120.0, |r| r.phase() == MissionPhase::Flying && r.px4.mission_current() >= 2));
+    let current = rig.px4.mission_current();
+    rig.restart_companion(mission.clone());
+    let mut lowest = current;
+    assert!(rig.run_until(10.0, |r| {
+        lowest = lowest.min(r.px4.mission_current());
+        r.phase() != MissionPhase::Waiting && r.phase() != MissionPhase::Checking
+    }));
+    assert_eq!(rig.phase(), MissionPhase::Flying, "{:?}", rig.core.mission().status());
+    let status = rig.core.mission().status().unwrap();
+    assert!(status.adopted, "{status:?}");
+    assert_eq!(status.found.as_deref(), Some("our mission"));
+    // Read back item for item, nothing uploaded: PX4 flies on from where it was.
+    assert_eq!((rig.px4.missions_read_back(), rig.px4.missions_accepted()), (1, 1));
+    assert!(rig.run_until(120.0, |r| {
+        lowest = lowest.min(r.px4.mission_current());
+        r.phase() == MissionPhase::Complete
+    }));
+    assert_eq!(rig.uploads_sent(), 0);
+    assert_eq!(lowest, current, "the survey was restarted");
+    assert_eq!((rig.px4.mode(), rig.px4.missions_accepted()), (Px4Mode::Mission, 1));
+}
+
+#[test]
+fn a_restarted_companion_with_another_survey_leaves_px4s_mission_alone() {
+    let mut rig = Rig::new(field_mission(), SimPx4Config::default());
+    assert!(rig.run_until(120.0, |r| r.phase() == MissionPhase::Flying && r.px4.mission_current() >= 1));
+    let current = rig.px4.mission_current();
+    // The new process was given another survey (a changed field, say).
+    let field = Area::rectangle(Point2::new(0.0, 0.0), Point2::new(60.0, 30.0)).unwrap();
+    let cfg = MissionConfig { enabled: true, altitude_m: 10.0, ..Default::default() };
+    let other = survey(&field, &cfg, 90f64.to_radians(), &FleetDatum::new(&Datum::default())).unwrap();
+    rig.restart_companion(other);
+    assert!(rig.run_until(10.0, |r| r.phase() == MissionPhase::Released), "{:?}", rig.core.mission().status());
+    let found = rig.core.mission().status().unwrap().found.unwrap();
+    assert!(found.starts_with("another mission"), "{found}");
+    rig.run_until(5.0, |_| false);
+    assert_eq!(rig.uploads_sent(), 0);
+    assert_eq!(rig.px4.missions_accepted(), 1);
+    assert!(rig.px4.mission_current() >= current);
+    assert_eq!((rig.px4.mode(), rig.px4.armed()), (Px4Mode::Mission, true));
+}

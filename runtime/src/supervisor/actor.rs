@@ -30,6 +30,8 @@ pub(crate) struct PlannedChild {
     pub(crate) intensity: RestartIntensity,
     pub(crate) backoff: Backoff,
     pub(crate) shutdown_timeout: Duration,
+    /// Not stopped by the root's safe state (see `ChildSpec::runs_through_safe_state`).
+    pub(crate) through_safe_state: bool,
     pub(crate) entry: Entry,
     pub(crate) starter: Arc<dyn Starter>,
 }
@@ -257,6 +259,53 @@ impl SupState {
         self.pending.clear();
     }
 
+    /// Child `i` keeps running while this supervisor's safe state holds: only the root has
+    /// one, so a nested supervisor's children all stop with it.
+    fn runs_through_safe_state(&self, i: usize) -> bool {
+        self.safe_state.is_some() && self.child(i).through_safe_state
+    }
+
+    /// The safe state holds: stop every running child but those that run through it, last
+    /// started first, and refuse messages to the stopped ones (the registry's handles of
+    /// nested children included).
+    async fn stop_for_safe_state(&mut self, reason: &str) {
+        for i in (0..self.cells.len()).rev() {
+            if self.runs_through_safe_state(i) {
+                if self.cells[i].is_some() {
+                    tracing::info!(actor = %self.child(i).path, reason, "actor runs through the safe state");
+                }
+                continue;
+            }
+            if let Some(cell) = self.cells[i].take() {
+                self.stop_child(i, cell, reason).await;
+            }
+        }
+        self.pending.clear();
+        for i in 0..self.plan.children.len() {
+            if !(self.runs_through_safe_state(i) && self.cells[i].is_some()) {
+                self.child(i).entry.record().state = ChildState::Escalated;
+            }
+        }
+        // A stop detaches a handle (to buffer for a restart): closed again, so nothing sent
+        // while the safe state holds reaches the tree restarted after the reset.
+        self.close_for_safe_state();
+    }
+
+    /// The paths of the running children that run through the safe state.
+    fn through_safe_state_paths(&self) -> Vec<String> {
+        (0..self.plan.children.len())
+            .filter(|&i| self.runs_through_safe_state(i) && self.cells[i].is_some())
+            .map(|i| self.child(i).path.clone())
+            .collect()
+    }
+
+    /// Refuse messages to every child but the running ones that run through the safe state.
+    fn close_for_safe_state(&self) {
+        let keep = self.through_safe_state_paths();
+        let keep: Vec<&str> = keep.iter().map(String::as_str).collect();
+        self.tree.registry().close_all_but(&keep);
+    }
+
     /// Child `i` ended (`failed` or not) with `cause`.
     async fn on_exit(
         &mut self,
@@ -334,13 +383,16 @@ impl SupState {
             // shutdown timeout can take seconds, and PACMOD reverts to manual (no brake)
             // after ~100 ms without commands. Actuator actors still alive meanwhile see
             // `TreeMode::SafeState` and stand down; the registry refuses new messages, so
-            // nothing queued now reaches the tree restarted after the reset.
-            self.tree.registry().close_all();
+            // nothing queued now reaches the tree restarted after the reset. What stands in
+            // for the physical world (simulated) runs on.
+            self.close_for_safe_state();
             self.engage(hook, esc);
-        }
-        self.stop_all("escalation").await;
-        for c in &self.plan.children {
-            c.entry.record().state = ChildState::Escalated;
+            self.stop_for_safe_state("escalation").await;
+        } else {
+            self.stop_all("escalation").await;
+            for c in &self.plan.children {
+                c.entry.record().state = ChildState::Escalated;
+            }
         }
         self.tree.emit(TreeEvent::Escalated { supervisor: self.plan.path.clone(), cause: esc.to_string() });
         match hook {
@@ -370,24 +422,22 @@ impl SupState {
         self.tree.emit(TreeEvent::SafeStateEngaged { hook: name });
     }
 
-    /// The operator's hold: the safe state engaged first, then every child stopped, as an
-    /// escalation does; held until a reset, but the process may stop while it holds (the
-    /// operator chose to stop the vehicle, and its own failsafe takes over at exit).
+    /// The operator's hold: the safe state engaged first, then every child stopped (but
+    /// those that run through it), as an escalation does; held until a reset, but the
+    /// process may stop while it holds (the operator chose to stop the vehicle, and its own
+    /// failsafe takes over at exit).
     async fn hold(&mut self) -> Result<(), HoldError> {
         if self.holding.is_some() {
             return Ok(());
         }
         let hook = self.safe_state.clone().ok_or(HoldError::NoSafeState)?;
         tracing::warn!(tree = %self.plan.path, "operator hold");
-        self.tree.registry().close_all();
+        self.close_for_safe_state();
         self.engage(hook, &Escalation { child: "operator".into(), cause: "operator hold (`glide hold`)".into() });
         if let Some(h) = &mut self.holding {
             h.by_operator = true;
         }
-        self.stop_all("operator hold").await;
-        for c in &self.plan.children {
-            c.entry.record().state = ChildState::Escalated;
-        }
+        self.stop_for_safe_state("operator hold").await;
         Ok(())
     }
 
@@ -404,7 +454,10 @@ impl SupState {
         for log in &mut self.logs {
             log.clear();
         }
-        for c in &self.plan.children {
+        // What ran through the safe state goes on running; everything else starts afresh.
+        let stopped: Vec<usize> = (0..self.plan.children.len()).filter(|&i| self.cells[i].is_none()).collect();
+        for &i in &stopped {
+            let c = self.child(i);
             c.entry.control.detach();
             c.entry.record().state = ChildState::Pending;
         }
@@ -414,7 +467,7 @@ impl SupState {
         {
             slot.attach(myself.clone(), Arc::new(Counters::default()));
         }
-        self.pending = (0..self.plan.children.len()).collect();
+        self.pending = stopped.into_iter().collect();
         match self.start_pending(myself, false).await {
             Ok(()) => Ok(()),
             Err(esc) => {

@@ -25,7 +25,10 @@
 //!   the parent handles that like any failure. At the root this engages the vehicle's
 //!   [`SafeState`] (first, then the children are stopped: the brake frames must not wait
 //!   for shutdown timeouts), which holds until an operator reset
-//!   ([`SupervisionTree::reset`]); the tree refuses to shut down meanwhile. Actuator actors
+//!   ([`SupervisionTree::reset`]); the tree refuses to shut down meanwhile. A child of the
+//!   root that stands in for the physical world under `--simulate` is declared with
+//!   [`ChildSpec::runs_through_safe_state`]: it is not stopped, so the simulated vehicle
+//!   goes on moving and is braked or held by the safe state as the real one would be. Actuator actors
 //!   should stop commanding when [`TreeView::mode`] is [`TreeMode::SafeState`], for the
 //!   moment between the hook engaging and their own stop.
 //! * Unlike OTP, which counts the restarts of all children of a supervisor together, the

@@ -253,8 +253,14 @@ impl Registry {
 
     /// Refuse messages to every child from now on (tree stopped, or safe state held).
     pub(crate) fn close_all(&self) {
+        self.close_all_but(&[]);
+    }
+
+    /// Refuse messages to every child but those at the paths `keep` from now on (the safe
+    /// state holds: `keep` are the children that run through it).
+    pub(crate) fn close_all_but(&self, keep: &[&str]) {
         let entries: Vec<Entry> = self.inner.read().unwrap_or_else(|p| p.into_inner()).order.clone();
-        for e in entries {
+        for e in entries.iter().filter(|e| !keep.contains(&e.path.as_str())) {
             e.control.close();
         }
     }

@@ -187,6 +187,8 @@ pub struct ChildSpec {
     pub(crate) shutdown_timeout: Option<Duration>,
     pub(crate) buffer: Option<usize>,
     pub(crate) kind: ChildKind,
+    /// Keeps running while the root's safe state holds ([`ChildSpec::runs_through_safe_state`]).
+    pub(crate) through_safe_state: bool,
     /// Published in the child's status, in the order added, names unique.
     pub(crate) counters: Vec<NamedCounter>,
     /// `None` for a nested supervisor: its starter is made when the tree is built.
@@ -202,6 +204,7 @@ impl std::fmt::Debug for ChildSpec {
             .field("intensity", &self.intensity)
             .field("backoff", &self.backoff)
             .field("kind", &self.kind)
+            .field("through_safe_state", &self.through_safe_state)
             .field("counters", &self.counters.iter().map(|(name, _)| *name).collect::<Vec<_>>())
             .finish()
     }
@@ -225,6 +228,7 @@ impl ChildSpec {
             shutdown_timeout: None,
             buffer: None,
             kind: ChildKind::Actor,
+            through_safe_state: false,
             counters: Vec::new(),
             starter: Some(Arc::new(ActorStarter::<A> { factory: Box::new(factory) })),
             nested: None,
@@ -242,6 +246,7 @@ impl ChildSpec {
             shutdown_timeout: None,
             buffer: None,
             kind: ChildKind::Supervisor,
+            through_safe_state: false,
             counters: Vec::new(),
             starter: None,
             nested: Some(spec),
@@ -278,6 +283,24 @@ impl ChildSpec {
     pub fn as_process(mut self) -> Self {
         self.kind = ChildKind::Process;
         self
+    }
+
+    /// Keep the child running while the root's safe state holds (after an escalation or an
+    /// operator hold), for what stands in for the physical world under `--simulate`: the
+    /// simulated vehicle and its twins of PACMOD or PX4 go on moving when the software
+    /// stops, as the real vehicle would, so the safe state brakes or holds a vehicle that is
+    /// still simulated. Such a child is stopped at shutdown like any other, its handle keeps
+    /// accepting messages, and a reset leaves it running; if it ends while the safe state
+    /// holds, it comes back with the reset. Only the root's own children outlast the safe
+    /// state: a nested supervisor stops all of its children when it stops.
+    pub fn runs_through_safe_state(mut self) -> Self {
+        self.through_safe_state = true;
+        self
+    }
+
+    /// Whether the child keeps running while the safe state holds.
+    pub fn is_through_safe_state(&self) -> bool {
+        self.through_safe_state
     }
 
     /// Publish `counter` in the child's status (`glide status`) as `name`: its value is

@@ -226,8 +226,19 @@ fn valid_name(s: &str) -> bool {
 fn plan(registry: &Registry, path: &str, spec: SupervisorSpec) -> Result<SupervisorPlan, TreeError> {
     let mut children = Vec::with_capacity(spec.children.len());
     for child in spec.children {
-        let ChildSpec { name, restart, intensity, backoff, shutdown_timeout, buffer, kind, counters, starter, nested } =
-            child;
+        let ChildSpec {
+            name,
+            restart,
+            intensity,
+            backoff,
+            shutdown_timeout,
+            buffer,
+            kind,
+            through_safe_state,
+            counters,
+            starter,
+            nested,
+        } = child;
         if !valid_name(&name) {
             return Err(TreeError::InvalidName(name));
         }
@@ -253,6 +264,7 @@ fn plan(registry: &Registry, path: &str, spec: SupervisorSpec) -> Result<Supervi
                     intensity: intensity.unwrap_or(spec.intensity),
                     backoff: backoff.unwrap_or(spec.backoff),
                     shutdown_timeout: shutdown_timeout.unwrap_or(timeout),
+                    through_safe_state: false,
                     entry,
                     starter,
                 });
@@ -268,6 +280,7 @@ fn plan(registry: &Registry, path: &str, spec: SupervisorSpec) -> Result<Supervi
             intensity: intensity.unwrap_or(spec.intensity),
             backoff: backoff.unwrap_or(spec.backoff),
             shutdown_timeout: shutdown_timeout.unwrap_or(default_timeout),
+            through_safe_state,
             entry,
             starter,
         });
@@ -433,7 +446,8 @@ impl SupervisionTree {
         matches!(tokio::time::timeout(timeout, rx).await, Ok(Ok(())))
     }
 
-    /// Operator reset of a held safe state: the hook returns, the tree starts afresh.
+    /// Operator reset of a held safe state: the hook returns, the tree starts afresh (the
+    /// children that ran through the safe state go on running).
     pub async fn reset(&self) -> Result<(), ResetError> {
         let root = self.root().ok_or(ResetError::NotRunning)?;
         let (tx, rx) = ractor::concurrency::oneshot();
@@ -445,7 +459,8 @@ impl SupervisionTree {
     }
 
     /// The operator's hold (`glide hold`): engage the safe state now (the UGV brakes and
-    /// holds, a UAV holds position) and stop every actor, until `glide reset`. Unlike a
+    /// holds, a UAV holds position) and stop every actor but those that run through it
+    /// ([`ChildSpec::runs_through_safe_state`]), until `glide reset`. Unlike a
     /// hold after a failure, it does not keep the process from stopping.
     pub async fn hold(&self) -> Result<(), HoldError> {
         let root = self.root().ok_or(HoldError::NotRunning)?;

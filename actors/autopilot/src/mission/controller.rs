@@ -4,7 +4,11 @@
 //! Once PX4 flies the mission it needs nothing more from us: the survey goes on if the
 //! companion computer stops. So the controller never interrupts a mission PX4 is already
 //! flying: when the first heartbeat shows PX4 armed in AUTO.MISSION (a restarted companion)
-//! it adopts that flight instead of uploading. Mode and arm commands are resent every
+//! it reads PX4's mission back ([`crate::mission::readback`]) and compares it with ours.
+//! Ours: it follows that flight from PX4's current item, uploading nothing. Another one: it
+//! leaves that flight alone and flies nothing of ours (released). No answer to the
+//! read-back: it follows the flight as if ours, since interrupting it is never the safe
+//! choice. Mode and arm commands are resent every
 //! `command_retry_s` until the heartbeat confirms them. If the pilot (or a PX4 failsafe)
 //! takes the vehicle out of AUTO.MISSION or disarms it before the survey is flown, the
 //! controller lets go for good, as the offboard controller does.
@@ -14,7 +18,9 @@ use serde::Serialize;
 
 use crate::mission::config::MissionConfig;
 use crate::mission::item::Mission;
+use crate::mission::readback::{Readback, ReadbackPhase, ReadbackSend};
 use crate::mission::upload::{Upload, UploadPhase, UploadSend};
+use mavlink::dialects::common::MISSION_ITEM_INT_DATA;
 
 /// PX4's main mode AUTO, in bits 16..24 of custom_mode (px4_custom_mode.h).
 pub const PX4_MAIN_MODE_AUTO: u32 = 4;
@@ -32,6 +38,8 @@ pub fn is_auto_mission(custom_mode: u32) -> bool {
 pub enum MissionPhase {
     /// No mission, or no autopilot heartbeat yet.
     Waiting,
+    /// PX4 was already flying a mission when we connected: reading it back.
+    Checking,
     /// Uploading.
     Uploading,
     /// Uploaded; asking for AUTO.MISSION.
@@ -66,6 +74,8 @@ pub enum MissionSend {
     SetMissionMode,
     /// MAV_CMD_COMPONENT_ARM_DISARM, arm.
     Arm,
+    /// A message of the read-back of PX4's mission.
+    Readback(ReadbackSend),
 }
 
 /// The mission's state for the `autopilot` panel of `glide status`.
@@ -83,8 +93,10 @@ pub struct MissionStatus {
     pub current: Option<u16>,
     /// The last item PX4 reported reached (MISSION_ITEM_REACHED).
     pub reached: Option<u16>,
-    /// PX4 was already flying a mission when we connected: it was not uploaded again.
+    /// PX4 was already flying our mission when we connected: it was not uploaded again.
     pub adopted: bool,
+    /// What the read-back of the mission PX4 was flying when we connected found.
+    pub found: Option<String>,
     /// Why the upload failed.
     pub failure: Option<String>,
     /// PX4's latest refusal of a mode or arm command.
@@ -98,6 +110,8 @@ pub struct MissionController {
     mission: Option<Mission>,
     phase: MissionPhase,
     upload: Option<Upload>,
+    readback: Option<Readback>,
+    found: Option<String>,
     last_command_us: Option<u64>,
     current: Option<u16>,
     reached: Option<u16>,
@@ -113,6 +127,8 @@ impl MissionController {
             mission: None,
             phase: MissionPhase::Waiting,
             upload: None,
+            readback: None,
+            found: None,
             last_command_us: None,
             current: None,
             reached: None,
@@ -154,6 +170,7 @@ impl MissionController {
             current: self.current,
             reached: self.reached,
             adopted: self.adopted,
+            found: self.found.clone(),
             failure,
             last_refusal: self.last_refusal.clone(),
         })
@@ -185,6 +202,47 @@ impl MissionController {
         let send = self.upload.as_mut()?.on_ack(result, now_us).map(MissionSend::Upload);
         self.follow_upload();
         send
+    }
+
+    /// PX4's MISSION_COUNT (the read-back).
+    pub fn on_px4_count(&mut self, count: u16, now_us: u64) -> Option<MissionSend> {
+        let send = self.readback.as_mut()?.on_count(count, self.mission.as_ref()?, now_us);
+        self.follow_readback();
+        send.map(MissionSend::Readback)
+    }
+
+    /// PX4's MISSION_ITEM_INT (the read-back).
+    pub fn on_px4_item(&mut self, item: &MISSION_ITEM_INT_DATA, now_us: u64) -> Option<MissionSend> {
+        let send = self.readback.as_mut()?.on_item(item, self.mission.as_ref()?, now_us);
+        self.follow_readback();
+        send.map(MissionSend::Readback)
+    }
+
+    fn follow_readback(&mut self) {
+        if self.phase != MissionPhase::Checking {
+            return;
+        }
+        let found = match self.readback.as_ref().map(Readback::phase) {
+            Some(ReadbackPhase::Same) => {
+                tracing::warn!(current = ?self.current, "PX4 is flying our survey: following it, not uploading it again");
+                self.adopted = true;
+                self.phase = MissionPhase::Flying;
+                "our mission".to_string()
+            }
+            Some(ReadbackPhase::Different(why)) => {
+                tracing::warn!(%why, "PX4 is flying another mission: leaving it alone, ours is not uploaded");
+                self.phase = MissionPhase::Released;
+                format!("another mission ({why})")
+            }
+            Some(ReadbackPhase::NoAnswer(why)) => {
+                tracing::warn!(%why, "PX4 does not answer the mission read-back: following its flight, not uploading");
+                self.adopted = true;
+                self.phase = MissionPhase::Flying;
+                format!("no answer ({why})")
+            }
+            Some(ReadbackPhase::Reading) | None => return,
+        };
+        self.found = Some(found);
     }
 
     /// PX4's MISSION_CURRENT.
@@ -244,9 +302,12 @@ impl MissionController {
         if self.phase == MissionPhase::Waiting {
             match heartbeat {
                 Some(hb) if hb.armed && hb.auto_mission => {
-                    tracing::warn!("PX4 is already flying a mission: following it, not uploading ours");
-                    self.adopted = true;
-                    self.phase = MissionPhase::Flying;
+                    tracing::info!("PX4 is already flying a mission: reading it back");
+                    let mut readback = Readback::new(self.cfg.item_timeout_s, self.cfg.max_retries);
+                    out.extend(readback.start(now_us).map(MissionSend::Readback));
+                    self.readback = Some(readback);
+                    self.phase = MissionPhase::Checking;
+                    return out;
                 }
                 Some(_) => {
                     let mut upload =
@@ -258,6 +319,12 @@ impl MissionController {
                 }
                 None => return out,
             }
+        }
+        if self.phase == MissionPhase::Checking {
+            if let Some(r) = self.readback.as_mut() {
+                out.extend(r.tick(now_us).map(MissionSend::Readback));
+            }
+            self.follow_readback();
         }
         if self.phase == MissionPhase::Uploading {
             if let Some(u) = self.upload.as_mut() {
@@ -302,7 +369,7 @@ impl MissionController {
 mod tests {
     use super::*;
     use crate::mission::item::MissionItem;
-    use mavlink::dialects::common::MavFrame;
+    use mavlink::dialects::common::{MavFrame, MavMessage};
     use MavMissionResult::MAV_MISSION_ACCEPTED;
 
     fn mission(n: usize) -> Mission {
@@ -373,11 +440,51 @@ mod tests {
     }
 
     #[test]
-    fn a_mission_px4_already_flies_is_adopted_not_uploaded_again() {
+    fn a_mission_px4_already_flies_is_read_back_and_adopted_when_ours() {
         let mut c = MissionController::new(MissionConfig { enabled: true, ..Default::default() });
-        c.set_mission(mission(3));
-        assert_eq!(c.tick(0, hb(true, true)), vec![]);
+        let m = mission(2);
+        c.set_mission(m.clone());
+        assert_eq!(c.tick(0, hb(true, true)), vec![MissionSend::Readback(ReadbackSend::RequestList)]);
+        assert_eq!(c.phase(), MissionPhase::Checking);
+        assert_eq!(c.tick(10, hb(true, true)), vec![], "nothing uploaded, no command while checking");
+        assert_eq!(c.on_px4_count(2, 20), Some(MissionSend::Readback(ReadbackSend::RequestItem(0))));
+        for seq in 0..2u16 {
+            let MavMessage::MISSION_ITEM_INT(item) = m.items()[usize::from(seq)].message(seq, (1, 191)) else {
+                unreachable!()
+            };
+            let want = if seq == 0 { ReadbackSend::RequestItem(1) } else { ReadbackSend::Ack };
+            assert_eq!(c.on_px4_item(&item, 30 + u64::from(seq)), Some(MissionSend::Readback(want)));
+        }
+        c.on_current(1);
         assert_eq!(c.phase(), MissionPhase::Flying);
-        assert!(c.status().unwrap().adopted);
+        assert_eq!(c.tick(100, hb(true, true)), vec![]);
+        let s = c.status().unwrap();
+        assert!(s.adopted);
+        assert_eq!((s.found.as_deref(), s.current, s.uploaded), (Some("our mission"), Some(1), 0));
+    }
+
+    #[test]
+    fn another_mission_px4_flies_is_left_alone_and_silence_is_followed() {
+        let mut c = MissionController::new(MissionConfig { enabled: true, ..Default::default() });
+        c.set_mission(mission(2));
+        c.tick(0, hb(true, true));
+        assert_eq!(c.on_px4_count(7, 10), Some(MissionSend::Readback(ReadbackSend::Ack)));
+        assert_eq!(c.phase(), MissionPhase::Released);
+        assert_eq!(c.tick(1_000_000, hb(true, true)), vec![], "never uploaded, never commanded");
+        let s = c.status().unwrap();
+        assert!(!s.adopted);
+        assert_eq!(s.found.as_deref(), Some("another mission (7 items, ours has 2)"));
+        // No answer at all: the flight is followed as it is.
+        let cfg = MissionConfig { enabled: true, ..Default::default() };
+        let (timeout_us, retries) = ((cfg.item_timeout_s * 1e6) as u64, u64::from(cfg.max_retries));
+        let mut c = MissionController::new(cfg);
+        c.set_mission(mission(2));
+        c.tick(0, hb(true, true));
+        let mut asked = 1;
+        for k in 1..=retries + 1 {
+            asked += c.tick(k * timeout_us, hb(true, true)).len();
+        }
+        assert_eq!((asked as u64, c.phase()), (retries + 1, MissionPhase::Flying));
+        assert!(c.status().unwrap().found.unwrap().starts_with("no answer"));
     }
 }

@@ -5,7 +5,8 @@
 //! over the geofence ([`survey`], on [`geometry`]); [`build`] turns either into a checked
 //! [`Mission`] (positions inside the geofence, altitudes within the configured band). The
 //! bridge uploads it with the MAVLink mission protocol ([`upload`]) and starts and follows
-//! it ([`controller`]); [`config`] is `[autopilot.mission]`.
+//! it ([`controller`]); a restarted companion that finds PX4 flying a mission reads it back
+//! ([`readback`]) to tell whether it is its own; [`config`] is `[autopilot.mission]`.
 
 pub mod build;
 pub mod config;
@@ -13,6 +14,7 @@ pub mod controller;
 pub mod geometry;
 pub mod item;
 pub mod plan;
+pub mod readback;
 pub mod survey;
 pub mod upload;
 
