@@ -73,6 +73,7 @@ fn a_sim_recording_opens_with_pythons_mcap_reader_and_replays_bit_for_bit() {
             ("/ugv/core/recovery", "postcard", "glide_sim::record::CoreStep"),
             ("/ugv/core/emergency_brake", "postcard", "glide_sim::record::CoreStep"),
             ("/ugv/core/sources", "postcard", "glide_sim::record::SourceOutput"),
+            ("/ugv/core/keyframe", "postcard", "glide_sim::record::Keyframe"),
             ("/ugv/pose", "json", "foxglove.PoseInFrame"),
             ("/ugv/transform", "json", "foxglove.FrameTransform"),
             ("/ugv/fix", "json", "foxglove.LocationFix"),

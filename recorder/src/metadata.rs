@@ -19,6 +19,11 @@ pub const DATUM: &str = "glide.datum";
 pub const CLOCK: &str = "glide.clock";
 /// The metadata record that marks a file as not replayable: `lost_core_inputs`, `reason`.
 pub const NOT_REPLAYABLE: &str = "glide.not_replayable";
+/// The metadata record of a slice of another recording (`glide replay --extract`):
+/// `source` (the recording's file name), `from_s`, `to_s` (the span asked for, seconds of
+/// mission time) and `keyframe_s` (where the slice starts: its keyframe's time, 0 for the
+/// setup).
+pub const SLICE: &str = "glide.slice";
 
 impl FileMetadata {
     /// Only the [`BUILD`] record (this binary's version and commit).

@@ -5,12 +5,18 @@
 //! [`CoreStep`]), and every output a source outside the flow injects (the pose, the LiDAR,
 //! the fleet link, the mission's start) is shown as it is routed. [`FlowSetup`] is
 //! everything the flow is built from, so that [`crate::replay`] builds the same one.
+//!
+//! Every [`FlowTap::keyframe_every_us`] of simulated time the tap is also shown the state
+//! of every node ([`FlowTap::keyframe`], a [`Keyframe`]), between two deliveries: before
+//! the first delivery handled at or after the keyframe's due time, so that every
+//! [`CoreStep`] shown before it came earlier and every one after it later. A replay may
+//! start there instead of at the setup.
 
 use glide_mapping::evidence::Source;
 use glide_messages::area::AreaError;
 use glide_messages::{Area, Point2, VehicleId};
 use glide_roles::lockstep::Flow;
-use glide_roles::ugv::{Delivery, UgvConfig, UgvFlow, UgvNode, UgvOutput};
+use glide_roles::ugv::{Delivery, UgvConfig, UgvFlow, UgvFlowState, UgvNode, UgvOutput};
 use glide_roles::Edge;
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +26,30 @@ pub trait FlowTap {
     fn step(&mut self, now_us: u64, node: UgvNode, input: &Delivery, outputs: &[UgvOutput]);
     /// A source outside the flow injected `out` at `now_us`.
     fn source(&mut self, now_us: u64, out: &UgvOutput);
+    /// How often, in microseconds of simulated time, the tap wants the flow's state
+    /// ([`FlowTap::keyframe`]); `None` (the default): never.
+    fn keyframe_every_us(&self) -> Option<u64> {
+        None
+    }
+    /// The flow stands as `flow` at `now_us`, between two deliveries: the next delivery
+    /// shown to [`FlowTap::step`] is the first one it handles from this state.
+    fn keyframe(&mut self, now_us: u64, flow: &UgvFlow) {
+        let _ = (now_us, flow);
+    }
+}
+
+/// The default keyframe interval: 10 s of simulated time.
+pub const KEYFRAME_EVERY_US: u64 = 10_000_000;
+
+/// The state of every node of the flow at one instant between deliveries: a core-input
+/// record. A flow built from the recording's [`FlowSetup`] and given this state
+/// ([`UgvFlow::restore`]) handles the deliveries recorded after it as the recorded one did.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Keyframe {
+    /// When, microseconds of simulated time (the time of the first delivery after it).
+    pub t_us: u64,
+    /// Every node's state.
+    pub flow: UgvFlowState,
 }
 
 /// One delivery a node handled, with what it emitted: a core-input record.
@@ -96,6 +126,8 @@ pub struct TappedFlow {
     unrouted: usize,
     /// The executor's time, as the mission last told it ([`TappedFlow::at`]).
     now_us: u64,
+    /// The tap's keyframe interval, and when the next keyframe is due.
+    keyframes: Option<(u64, u64)>,
 }
 
 impl std::fmt::Debug for TappedFlow {
@@ -107,7 +139,9 @@ impl std::fmt::Debug for TappedFlow {
 impl TappedFlow {
     /// `flow`, shown to `tap` when there is one.
     pub fn new(flow: UgvFlow, tap: Option<Box<dyn FlowTap>>) -> Self {
-        Self { flow, tap, outputs: Vec::new(), unrouted: 0, now_us: 0 }
+        // The setup is the state at 0: the first keyframe is one interval in.
+        let keyframes = tap.as_ref().and_then(|t| t.keyframe_every_us()).filter(|&e| e > 0).map(|e| (e, e));
+        Self { flow, tap, outputs: Vec::new(), unrouted: 0, now_us: 0, keyframes }
     }
 
     /// The executor's time is now `now_us` (the time source outputs are shown at).
@@ -162,6 +196,13 @@ impl Flow for TappedFlow {
             self.flow.handle(now_us, d, emit);
             return;
         };
+        if let Some((every, next)) = &mut self.keyframes {
+            if now_us >= *next {
+                tap.keyframe(now_us, &self.flow);
+                // Past every due time this delivery stands after (a quiet stretch gets one).
+                *next = (now_us / *every + 1).saturating_mul(*every);
+            }
+        }
         let input = d.clone();
         let outputs = &mut self.outputs;
         self.flow.handle(now_us, d, &mut |o| outputs.push(o));

@@ -4,13 +4,34 @@
 //! one node; [`glide_roles::ugv::UgvFlow::handle`]), so a fresh flow built from the
 //! recording's [`FlowSetup`] and given every recorded (time, input) in order — each core its
 //! own sequence — emits what the recorded one did, bit for bit on the machine that recorded.
-//! The caller compares; a changed setting (`planner.lambda`) shows where decisions part.
+//! A replay may also start at a [`Keyframe`]: the same flow with every node's recorded state
+//! taken up ([`CoreReplay::from_keyframe`]), given the inputs recorded after it. The caller
+//! compares; a changed setting (`planner.lambda`) shows where decisions part.
 
-use glide_messages::area::AreaError;
 use glide_roles::lockstep::Flow;
-use glide_roles::ugv::{Delivery, UgvFlow, UgvOutput};
+use glide_roles::ugv::{Delivery, RestoreError, UgvFlow, UgvFlowState, UgvOutput};
 
-use crate::record::FlowSetup;
+use crate::record::{FlowSetup, Keyframe};
+
+/// Why a replay's flow could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplayError {
+    /// The recorded operating area is not a simple polygon.
+    Area(glide_messages::area::AreaError),
+    /// The keyframe does not fit the flow of the setup.
+    Keyframe(RestoreError),
+}
+
+impl std::fmt::Display for ReplayError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReplayError::Area(e) => write!(f, "the recorded area: {e}"),
+            ReplayError::Keyframe(e) => write!(f, "the keyframe does not fit the setup's flow: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ReplayError {}
 
 /// A fresh flow stepping recorded inputs one core at a time.
 #[derive(Debug)]
@@ -20,8 +41,16 @@ pub struct CoreReplay {
 
 impl CoreReplay {
     /// The flow of `setup`.
-    pub fn new(setup: &FlowSetup) -> Result<Self, AreaError> {
-        Ok(Self { flow: setup.build()? })
+    pub fn new(setup: &FlowSetup) -> Result<Self, ReplayError> {
+        Ok(Self { flow: setup.build().map_err(ReplayError::Area)? })
+    }
+
+    /// The flow of `setup` standing as `keyframe` recorded it: each node keeps the
+    /// (possibly changed) settings of `setup` and takes up the recorded state.
+    pub fn from_keyframe(setup: &FlowSetup, keyframe: Keyframe) -> Result<Self, ReplayError> {
+        let mut replay = Self::new(setup)?;
+        replay.flow.restore(keyframe.flow).map_err(ReplayError::Keyframe)?;
+        Ok(replay)
     }
 
     /// The node of `input` handles it at `t_us`; what it emits goes to `outputs` (cleared
@@ -29,5 +58,11 @@ impl CoreReplay {
     pub fn step(&mut self, t_us: u64, input: Delivery, outputs: &mut Vec<UgvOutput>) {
         outputs.clear();
         self.flow.handle(t_us, input, &mut |o| outputs.push(o));
+    }
+
+    /// The state of every node now (the wiring's stays as it started: replay steps the
+    /// nodes, it routes nothing).
+    pub fn snapshot(&self) -> UgvFlowState {
+        self.flow.snapshot()
     }
 }

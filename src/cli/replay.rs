@@ -2,17 +2,26 @@
 //! core its own recorded (time, input) sequence, with every output checked against the
 //! recorded one bit for bit. `--set planner.lambda=3` changes a core's setting first, to see
 //! where its decisions would have parted.
+//!
+//! A recording whose first core input after the setup is a keyframe (a slice that
+//! `--extract FROM..TO` wrote, [`extract`]) is replayed from that keyframe's state. Every
+//! later keyframe is checked against the replayed cores' state (the wiring's and the
+//! sinks' are left out: replay routes nothing and the mission empties the outbox).
+
+mod extract;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use glide_recorder::read::{read_file, Recording};
 use glide_recorder::{codec, metadata};
+use glide_roles::ugv::UgvFlowState;
 use glide_roles::ugv::{UgvNode, UgvOutput};
-use glide_sim::record::{CoreStep, FlowSetup};
+use glide_sim::record::{CoreStep, FlowSetup, Keyframe};
 use glide_sim::replay::CoreReplay;
 
-use crate::cli::sim::mcap::{node_topic, SETUP_TOPIC};
+use crate::cli::sim::mcap::{node_topic, KEYFRAME_TOPIC, SETUP_TOPIC};
+use extract::MissionSpan;
 
 /// Arguments of `glide replay`.
 #[derive(Debug, clap::Args)]
@@ -23,6 +32,15 @@ pub(crate) struct Args {
     /// (`planner.lambda=3`); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Instead of replaying, write the slice of mission time FROM..TO (seconds, e.g.
+    /// `42.5..60`): the metadata, the setup, the last keyframe at or before FROM (none when
+    /// FROM comes before the first: the slice starts at the setup) and every core input
+    /// after it up to TO. `glide replay SLICE` replays it on its own.
+    #[arg(long, value_name = "FROM..TO", value_parser = extract::parse_span, conflicts_with = "set")]
+    extract: Option<MissionSpan>,
+    /// Where `--extract` writes the slice (default: beside FILE, `<name>-<FROM>s-<TO>s.mcap`).
+    #[arg(long, value_name = "PATH", requires = "extract")]
+    out: Option<PathBuf>,
 }
 
 /// Exit status of an unreadable recording or a bad `--set`.
@@ -43,6 +61,23 @@ pub(crate) fn main(args: Args) -> ExitCode {
         eprintln!("error: {} is marked not replayable: {m:?}", args.file.display());
         return ExitCode::from(UNUSABLE);
     }
+    if let Some(span) = args.extract {
+        let out = args.out.clone().unwrap_or_else(|| extract::default_out(&args.file, span));
+        return match extract::extract(&recording, &args.file, span, &out) {
+            Ok(slice) => {
+                let start = match slice.keyframe_t_us {
+                    Some(t) => format!("the keyframe at {:.3} s", t as f64 * 1e-6),
+                    None => "the setup (no keyframe at or before FROM)".to_owned(),
+                };
+                println!("wrote {}: from {start}, {} core inputs up to {} s", out.display(), slice.records, span.to_s);
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: cannot extract {}..{} s of {}: {e}", span.from_s, span.to_s, args.file.display());
+                ExitCode::from(UNUSABLE)
+            }
+        };
+    }
     let mut setup = match setup_of(&recording) {
         Ok(s) => s,
         Err(e) => {
@@ -57,9 +92,18 @@ pub(crate) fn main(args: Args) -> ExitCode {
         }
     }
     match replay(&recording, &setup) {
-        Ok(Outcome::Identical { inputs, cores }) => {
-            println!("replayed {inputs} inputs of {cores} cores: identical");
+        Ok(Outcome::Identical { inputs, cores, from_us, keyframes }) => {
+            let from = from_us.map_or_else(String::new, |t| format!(" from the keyframe at {:.3} s", t as f64 * 1e-6));
+            println!("replayed {inputs} inputs of {cores} cores{from}: identical ({keyframes} keyframes matched)");
             ExitCode::SUCCESS
+        }
+        Ok(Outcome::StateDiverged { index, t_us, node }) => {
+            println!("divergence after {index} identical inputs");
+            println!(
+                "  keyframe  {:.6} s (simulated): {node}'s replayed state differs from the recorded one",
+                t_us as f64 * 1e-6
+            );
+            ExitCode::from(1)
         }
         Ok(Outcome::Diverged(d)) => {
             println!("divergence after {} identical inputs", d.index);
@@ -113,6 +157,19 @@ enum Outcome {
         inputs: u64,
         /// Cores (and sinks) that had inputs.
         cores: usize,
+        /// The keyframe the replay started from, microseconds (`None`: the setup).
+        from_us: Option<u64>,
+        /// Later keyframes whose state the replayed cores matched.
+        keyframes: u64,
+    },
+    /// Every output as recorded up to a keyframe whose state the cores did not reach.
+    StateDiverged {
+        /// Inputs replayed identically before it.
+        index: u64,
+        /// The keyframe's time, microseconds.
+        t_us: u64,
+        /// The first node whose state differs.
+        node: &'static str,
     },
     /// The first output that differs.
     Diverged(Divergence),
@@ -133,13 +190,29 @@ struct Divergence {
 
 /// Step each core on its recorded inputs, in recorded order, and compare its outputs.
 fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
-    let mut cores = CoreReplay::new(setup).map_err(|e| format!("the recorded area: {e}"))?;
+    let mut cores = CoreReplay::new(setup).map_err(|e| e.to_string())?;
     let topics: Vec<(usize, UgvNode)> =
         UgvNode::ALL.iter().filter_map(|&n| recording.channel(&node_topic(n)).map(|c| (c, n))).collect();
+    let keyframe_ch = recording.channel(KEYFRAME_TOPIC);
     let mut seen = [false; UgvNode::ALL.len()];
     let mut got = Vec::new();
     let mut inputs = 0u64;
+    let (mut from_us, mut keyframes) = (None, 0u64);
     for m in &recording.messages {
+        if Some(m.channel) == keyframe_ch {
+            let kf: Keyframe = codec::decode(&m.data).map_err(|e| format!("{KEYFRAME_TOPIC}: {e}"))?;
+            if inputs == 0 && from_us.is_none() {
+                // A slice: its cores start where the keyframe says they stood.
+                from_us = Some(kf.t_us);
+                cores = CoreReplay::from_keyframe(setup, kf).map_err(|e| e.to_string())?;
+            } else {
+                if let Some(node) = first_state_difference(&kf.flow, &cores.snapshot())? {
+                    return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node });
+                }
+                keyframes += 1;
+            }
+            continue;
+        }
         let Some(&(_, node)) = topics.iter().find(|(c, _)| *c == m.channel) else { continue };
         let step: CoreStep =
             codec::decode(&m.data).map_err(|e| format!("{} message {inputs}: {e}", node_topic(node)))?;
@@ -160,7 +233,26 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
         seen[node as usize] = true;
         inputs += 1;
     }
-    Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count() })
+    Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count(), from_us, keyframes })
+}
+
+/// The first core whose state in `replayed` is not `recorded`'s, bit for bit (the wiring
+/// and the sinks are not compared: see the module docs).
+fn first_state_difference(recorded: &UgvFlowState, replayed: &UgvFlowState) -> Result<Option<&'static str>, String> {
+    fn differ<T: serde::Serialize>(a: &T, b: &T) -> Result<bool, String> {
+        Ok(codec::encode(a).map_err(|e| e.to_string())? != codec::encode(b).map_err(|e| e.to_string())?)
+    }
+    let (a, b) = (recorded, replayed);
+    let parts = [
+        ("Mapping", differ(&a.mapping, &b.mapping)?),
+        ("Planner", differ(&(&a.planner, a.plan_seq), &(&b.planner, b.plan_seq))?),
+        ("Ordering", differ(&a.ordering, &b.ordering)?),
+        ("ScoutTasking", differ(&a.scout_tasking, &b.scout_tasking)?),
+        ("Tracking", differ(&a.tracking, &b.tracking)?),
+        ("Recovery", differ(&a.recovery, &b.recovery)?),
+        ("EmergencyBrake", differ(&a.emergency_brake, &b.emergency_brake)?),
+    ];
+    Ok(parts.into_iter().find(|(_, d)| *d).map(|(n, _)| n))
 }
 
 /// The first pose at which two single plans differ, as a line.

@@ -50,6 +50,18 @@ pub(crate) struct Args {
     /// replay`, and views for Foxglove), stamped in simulated time from 2025-01-01T00:00:00Z.
     #[arg(long)]
     mcap: Option<PathBuf>,
+    /// Seconds of simulated time between the recording's keyframes (every node's state,
+    /// where `glide replay --extract` slices start); 0: none.
+    #[arg(long, value_name = "SECONDS", default_value_t = glide_sim::record::KEYFRAME_EVERY_US as f64 / 1e6, value_parser = keyframe_seconds)]
+    keyframe_every: f64,
+}
+
+/// A keyframe interval: finite, not negative.
+fn keyframe_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s >= 0.0 => Ok(s),
+        _ => Err(format!("`{text}` is not a number of seconds (0 or more)")),
+    }
 }
 
 /// Load the simulation config and the vehicle file it names: `path`, else config/sim.toml
@@ -96,7 +108,7 @@ pub(crate) fn main(args: Args) -> ExitCode {
     };
     let truth = TruthGrid::new(&world, 0.5);
     let recording = match &args.mcap {
-        Some(path) => match start_recording(path, &world, &cfg) {
+        Some(path) => match start_recording(path, &world, &cfg, args.keyframe_every) {
             Ok(tap) => Some(tap),
             Err(e) => {
                 eprintln!("error: cannot record {}: {e}", path.display());
@@ -234,13 +246,20 @@ pub(crate) fn main(args: Args) -> ExitCode {
 }
 
 /// The flight recording of a trial of `world` under `cfg` at `path`: the flow's setup, the
-/// vehicle file's text and the simulated PX4's datum in its metadata.
-fn start_recording(path: &Path, world: &World, cfg: &SimConfig) -> Result<mcap::McapTap, String> {
+/// vehicle file's text and the simulated PX4's datum in its metadata, a keyframe every
+/// `keyframe_every_s` of simulated time (0: none).
+fn start_recording(
+    path: &Path,
+    world: &World,
+    cfg: &SimConfig,
+    keyframe_every_s: f64,
+) -> Result<mcap::McapTap, String> {
     let setup = flow_setup(world, cfg);
     let config_text = std::fs::read_to_string(&cfg.vehicle).unwrap_or_else(|_| format!("{:#?}", cfg.ugv));
     let datum = glide_runtime::config::Datum::default();
     let datum = (datum.latitude_deg, datum.longitude_deg, datum.altitude_m);
-    mcap::McapTap::create(path, &setup, &config_text, datum).map_err(|e| e.to_string())
+    let keyframe_every_us = Some((keyframe_every_s * 1e6).round() as u64).filter(|&us| us > 0);
+    mcap::McapTap::create(path, &setup, &config_text, datum, keyframe_every_us).map_err(|e| e.to_string())
 }
 
 /// Write `bytes` to `path`, creating its directory.

@@ -30,6 +30,8 @@ pub mod sweep;
 pub use config::EmergencyBrakeConfig;
 pub use envelope::StoppingEnvelope;
 pub use evidence::{EvidenceError, ObstaclePoints};
-pub use node::{BrakeCounters, EmergencyBrakeMsg, EmergencyBrakeNode, EmergencyBrakeOut, InputError};
+pub use node::{
+    BrakeCounters, EmergencyBrakeMsg, EmergencyBrakeNode, EmergencyBrakeOut, EmergencyBrakeState, InputError,
+};
 pub use reason::{BrakeReason, Release};
 pub use sweep::{Direction, Footprint};

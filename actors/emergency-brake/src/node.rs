@@ -58,7 +58,7 @@ pub enum InputError {
 }
 
 /// What the node has done since it started.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct BrakeCounters {
     /// Commands answered.
     pub commands: u64,
@@ -70,7 +70,7 @@ pub struct BrakeCounters {
     pub rejected: u64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Braking {
     since_us: u64,
     reason: BrakeReason,
@@ -91,7 +91,39 @@ pub struct EmergencyBrakeNode {
     counters: BrakeCounters,
 }
 
+/// What an [`EmergencyBrakeNode`] knows between inputs: the latest evidence and pose (with
+/// when they came), whether and why it brakes, the road-wheel angle it last commanded and
+/// its counters (its config and the footprint are the setup's).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct EmergencyBrakeState {
+    evidence: Option<(u64, ObstaclePoints)>,
+    pose: Option<(u64, Pose2, f64)>,
+    braking: Option<Braking>,
+    wheel_rad: f64,
+    counters: BrakeCounters,
+}
+
 impl EmergencyBrakeNode {
+    /// What the node knows so far (see [`EmergencyBrakeState`]).
+    pub fn snapshot(&self) -> EmergencyBrakeState {
+        EmergencyBrakeState {
+            evidence: self.evidence.clone(),
+            pose: self.pose,
+            braking: self.braking,
+            wheel_rad: self.wheel_rad,
+            counters: self.counters,
+        }
+    }
+
+    /// Take up `state` in place of what the node knows; its config stays its own.
+    pub fn restore(&mut self, state: EmergencyBrakeState) {
+        self.evidence = state.evidence;
+        self.pose = state.pose;
+        self.braking = state.braking;
+        self.wheel_rad = state.wheel_rad;
+        self.counters = state.counters;
+    }
+
     /// A node with no evidence or pose yet: it brakes until both arrive.
     pub fn new(config: EmergencyBrakeConfig, ugv: &UgvParams) -> Self {
         Self {

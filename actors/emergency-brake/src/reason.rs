@@ -6,7 +6,7 @@ use glide_messages::Point2;
 use crate::sweep::Direction;
 
 /// Why braking started.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum BrakeReason {
     /// An obstacle point inside the stopping envelope.
     Obstacle {

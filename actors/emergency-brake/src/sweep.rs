@@ -61,7 +61,7 @@ impl Footprint {
 }
 
 /// Which way the vehicle moves along its arc.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Direction {
     /// Forward.
     Forward,

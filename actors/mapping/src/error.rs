@@ -35,4 +35,7 @@ pub enum MapInputError {
     /// unusable (non-positive resolution, too many cells).
     #[error("LiDAR window is malformed: {0}")]
     BadWindow(&'static str),
+    /// A keyframe of the map that does not fit it (a tile or window of the wrong size).
+    #[error("map keyframe is malformed: {0}")]
+    BadSnapshot(&'static str),
 }

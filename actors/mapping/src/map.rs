@@ -8,12 +8,12 @@ use glide_messages::wire::{ObservedArea, ObstacleReport};
 
 use crate::evidence::{Rules, Source, BLOCKED, LIDAR_OCCUPIED};
 use crate::raster::{bounds, edge_cells, fill_spans, validate_polygon};
-use crate::tile::{split, Tile};
+use crate::tile::{split, Tile, TileState};
 use crate::{CellIndex, LidarWindow, MapInputError, MappingConfig, TILE_CELLS};
 
 /// A half-open box of mission-map cells `[x0, x1) x [y0, y1)`; empty when `x0 >= x1` or
 /// `y0 >= y1`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct CellRect {
     /// First column.
     pub x0: i32,
@@ -61,7 +61,7 @@ impl CellRect {
 
 /// A blocking area being held: the cells it covers, as inclusive row spans
 /// `(row, first_col, last_col)`, and the time its hold ends.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Hold {
     until_us: u64,
     spans: Vec<(i32, i32, i32)>,
@@ -89,6 +89,19 @@ pub struct MissionMap {
     next_release_us: u64,
 }
 
+/// What a [`MissionMap`] has learnt, without what its config fixes: a keyframe of the
+/// mission's recording ([`MissionMap::snapshot`], [`MissionMap::restore`]). Tiles are kept
+/// sorted by their key, so that the same map always serialises to the same bytes (the map's
+/// own table is a hash map whose order no output depends on: it is only looked up).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MapState {
+    tiles: Vec<((i32, i32), TileState)>,
+    dirty: CellRect,
+    new_obstacles: bool,
+    holds: Vec<Hold>,
+    next_release_us: u64,
+}
+
 impl MissionMap {
     /// An empty map (every cell unknown).
     pub fn new(config: &MappingConfig) -> Self {
@@ -104,6 +117,34 @@ impl MissionMap {
             holds: Vec::new(),
             next_release_us: u64::MAX,
         }
+    }
+
+    /// What the map has learnt so far (everything but its config).
+    pub fn snapshot(&self) -> MapState {
+        let mut tiles: Vec<_> = self.tiles.iter().map(|(k, t)| (*k, TileState::of(t))).collect();
+        tiles.sort_unstable_by_key(|(k, _)| *k);
+        MapState {
+            tiles,
+            dirty: self.dirty,
+            new_obstacles: self.new_obstacles,
+            holds: self.holds.clone(),
+            next_release_us: self.next_release_us,
+        }
+    }
+
+    /// Take up what `state` says the map had learnt, in place of what it holds. A tile of
+    /// the wrong size is refused whole and the map left as it was.
+    pub fn restore(&mut self, state: MapState) -> Result<(), MapInputError> {
+        let mut tiles = HashMap::with_capacity(state.tiles.len());
+        for (key, tile) in state.tiles {
+            tiles.insert(key, tile.into_tile().ok_or(MapInputError::BadSnapshot("a tile of the wrong size"))?);
+        }
+        self.tiles = tiles;
+        self.dirty = state.dirty;
+        self.new_obstacles = state.new_obstacles;
+        self.holds = state.holds;
+        self.next_release_us = state.next_release_us;
+        Ok(())
     }
 
     /// Cell edge, metres.

@@ -6,7 +6,7 @@ use glide_messages::local::MapChange;
 use glide_messages::wire::{ObservedArea, ObstacleReport};
 use glide_params::UgvParams;
 
-use crate::{LidarWindow, MapInputError, MappingConfig, MissionMap, PlanningWindow};
+use crate::{LidarWindow, MapInputError, MapState, MappingConfig, MissionMap, PlanningWindow, WindowState};
 
 /// The mission map and its planning window. Feed it inputs in any order, then call
 /// [`Mapper::refresh`] with the vehicle's position to get the window and a change notice.
@@ -22,6 +22,15 @@ pub struct Mapper {
     window: PlanningWindow,
 }
 
+/// What a [`Mapper`] has learnt: its map's and its window's state ([`Mapper::snapshot`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MapperState {
+    /// The mission map's.
+    pub map: MapState,
+    /// The planning window's.
+    pub window: WindowState,
+}
+
 impl Mapper {
     /// An empty map. Obstacles in the window are dilated by half of `ugv.width_m` plus
     /// `config.localisation_margin_m`.
@@ -35,6 +44,19 @@ impl Mapper {
     /// occupied (see [`PlanningWindow`]).
     pub fn set_area(&mut self, area: Option<glide_messages::Area>) {
         self.window.set_area(area);
+    }
+
+    /// What the mapper has learnt so far (everything but its config and area).
+    pub fn snapshot(&self) -> MapperState {
+        MapperState { map: self.map.snapshot(), window: self.window.snapshot() }
+    }
+
+    /// Take up `state` in place of what the mapper holds. A state that does not fit this
+    /// mapper's config (tiles or window of another size) is refused; the window is checked
+    /// first, so a refusal leaves the mapper as it was.
+    pub fn restore(&mut self, state: MapperState) -> Result<(), MapInputError> {
+        self.window.restore(state.window)?;
+        self.map.restore(state.map)
     }
 
     /// The config it was built with.

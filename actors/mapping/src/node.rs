@@ -14,7 +14,7 @@ pub use glide_messages::local::GridUpdate;
 use glide_messages::wire::{ObservedArea, ObstacleReport};
 use glide_params::UgvParams;
 
-use crate::{LidarWindow, MapInputError, Mapper, MappingConfig};
+use crate::{LidarWindow, MapInputError, Mapper, MapperState, MappingConfig};
 
 /// What the mapping node (and the actor around it) accepts.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -85,6 +85,18 @@ impl MappingNode {
                 Ok(())
             }
         }
+    }
+
+    /// What the node has learnt so far: its mapper's state (its config and area are the
+    /// setup's). A node restored from it ([`MappingNode::restore`]) emits what this one
+    /// does for the same inputs.
+    pub fn snapshot(&self) -> MapperState {
+        self.mapper.snapshot()
+    }
+
+    /// Take up `state` in place of what the node has learnt ([`Mapper::restore`]).
+    pub fn restore(&mut self, state: MapperState) -> Result<(), MapInputError> {
+        self.mapper.restore(state)
     }
 
     /// The mapper (map and window).

@@ -35,6 +35,32 @@ impl Tile {
     }
 }
 
+/// A tile as a keyframe holds it (serde has no arrays this long).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct TileState {
+    log_odds: Vec<f32>,
+    flags: Vec<u8>,
+    state: Vec<u8>,
+}
+
+impl TileState {
+    pub(crate) fn of(tile: &Tile) -> Self {
+        Self { log_odds: tile.log_odds.to_vec(), flags: tile.flags.to_vec(), state: tile.state.to_vec() }
+    }
+
+    /// The tile; `None` when a buffer is not one tile long.
+    pub(crate) fn into_tile(self) -> Option<Box<Tile>> {
+        let mut tile = Tile::new_boxed();
+        if self.log_odds.len() != TILE_LEN || self.flags.len() != TILE_LEN || self.state.len() != TILE_LEN {
+            return None;
+        }
+        tile.log_odds.copy_from_slice(&self.log_odds);
+        tile.flags.copy_from_slice(&self.flags);
+        tile.state.copy_from_slice(&self.state);
+        Some(tile)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -36,6 +36,16 @@ pub struct PlanningWindow {
     crossings: Vec<f64>,
 }
 
+/// What a [`PlanningWindow`] holds between refreshes, without what its config fixes: where
+/// it stands and its two buffers (a refresh updates them in place, so they are state).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WindowState {
+    origin: Option<CellIndex>,
+    raw: Vec<u8>,
+    cells: Vec<u8>,
+    seq: u64,
+}
+
 impl PlanningWindow {
     /// A window of the configured size that dilates obstacles by `inflation_radius_m`.
     pub fn new(config: &MappingConfig, inflation_radius_m: f64) -> Self {
@@ -65,6 +75,24 @@ impl PlanningWindow {
             area: None,
             crossings: Vec::new(),
         }
+    }
+
+    /// Where the window stands and what it holds (everything but its config).
+    pub fn snapshot(&self) -> WindowState {
+        WindowState { origin: self.origin, raw: self.raw.clone(), cells: self.cells.clone(), seq: self.seq }
+    }
+
+    /// Take up `state` in place of what the window holds; buffers of another size than this
+    /// window's (another config) are refused and the window left as it was.
+    pub fn restore(&mut self, state: WindowState) -> Result<(), crate::MapInputError> {
+        if state.raw.len() != self.raw.len() || state.cells.len() != self.cells.len() {
+            return Err(crate::MapInputError::BadSnapshot("a planning window of another size"));
+        }
+        self.origin = state.origin;
+        self.raw = state.raw;
+        self.cells = state.cells;
+        self.seq = state.seq;
+        Ok(())
     }
 
     /// Bound the window by `area` (or no longer); the next refresh rebuilds it whole.

@@ -17,7 +17,7 @@
 //! that victim, and whether it can be reached is the planner's business (it plans on the
 //! same window and reports `NoPath`).
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 
 use glide_messages::grid::{CellState, GridView};
 use glide_messages::local::MapChange;
@@ -61,7 +61,7 @@ pub fn matrix_alters_order(old: &TimeMatrix, new: &TimeMatrix, tolerance_s: f64)
     })
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Current {
     victims: Vec<Point2>,
     /// `None` when there was nothing to order (no victim or one).
@@ -75,11 +75,13 @@ struct Current {
 ///
 /// Cells are keyed in a world-fixed lattice of the window's resolution anchored at the ENU
 /// origin (where the mapper aligns its windows), so they stay put when the window
-/// recentres; a key is looked up in a window through its centre.
-#[derive(Debug, Clone, Default)]
+/// recentres; a key is looked up in a window through its centre. A sorted map, so that a
+/// keyframe of it serialises the same way each time (what is computed from it does not
+/// depend on the order).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct Corridor {
     resolution_m: f64,
-    cells: HashMap<(i64, i64), bool>,
+    cells: BTreeMap<(i64, i64), bool>,
 }
 
 impl Corridor {
@@ -173,6 +175,19 @@ pub struct Ordering {
     recomputations: u64,
 }
 
+/// What an [`Ordering`] knows between updates: the current order and its matrix, the legs
+/// and their corridor, the pending map trigger and the counters. The matrix builder and the
+/// solver only keep buffers each computation overwrites, so they are left out.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct OrderingCoreState {
+    current: Option<Current>,
+    legs: Vec<Vec<Point2>>,
+    corridor: Corridor,
+    map_pending: bool,
+    last_map_recompute_us: Option<u64>,
+    recomputations: u64,
+}
+
 impl Ordering {
     /// An ordering with no order yet; travel times are costed at `ugv.max_speed_mps`.
     pub fn new(config: OrderingConfig, ugv: &UgvParams) -> Self {
@@ -188,6 +203,28 @@ impl Ordering {
             last_map_recompute_us: None,
             recomputations: 0,
         }
+    }
+
+    /// What the ordering knows so far (see [`OrderingCoreState`]).
+    pub fn snapshot(&self) -> OrderingCoreState {
+        OrderingCoreState {
+            current: self.current.clone(),
+            legs: self.legs.clone(),
+            corridor: self.corridor.clone(),
+            map_pending: self.map_pending,
+            last_map_recompute_us: self.last_map_recompute_us,
+            recomputations: self.recomputations,
+        }
+    }
+
+    /// Take up `state` in place of what the ordering knows; its config stays its own.
+    pub fn restore(&mut self, state: OrderingCoreState) {
+        self.current = state.current;
+        self.legs = state.legs;
+        self.corridor = state.corridor;
+        self.map_pending = state.map_pending;
+        self.last_map_recompute_us = state.last_map_recompute_us;
+        self.recomputations = state.recomputations;
     }
 
     /// Whether `update` with these victims at `now_us` would recompute, and why (map

@@ -35,7 +35,7 @@ pub mod node;
 pub mod solve;
 
 pub use config::{Objective, OrderingConfig};
-pub use core::{matrix_alters_order, Ordering, RecomputeReason};
+pub use core::{matrix_alters_order, Ordering, OrderingCoreState, RecomputeReason};
 pub use field::DistanceField;
 pub use matrix::{MatrixBuilder, MatrixError, TimeMatrix};
 pub use solve::{Method, OrderSolver, VisitOrder};

@@ -35,7 +35,7 @@ pub enum MatrixError {
 
 /// Travel times in seconds: from the vehicle to each victim, and between victims
 /// (`between(i, j)`, row = from). Infinity means unreachable.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeMatrix {
     from_vehicle: Vec<f64>,
     between: Vec<f64>,

@@ -15,7 +15,7 @@ use glide_messages::{Point2, Pose2};
 use glide_params::UgvParams;
 
 use crate::config::OrderingConfig;
-use crate::core::Ordering;
+use crate::core::{Ordering, OrderingCoreState};
 use crate::solve::VisitOrder;
 
 /// A changed order with the victims it indexes into.
@@ -86,6 +86,18 @@ pub struct OrderingNode {
     unreachable: Vec<Point2>,
 }
 
+/// What an [`OrderingNode`] knows between inputs: its core's state and the latest inputs.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct OrderingState {
+    core: OrderingCoreState,
+    map: Option<(GridGeometry, Arc<[u8]>)>,
+    change: Option<MapChange>,
+    pose: Option<Pose2>,
+    victims: Vec<Point2>,
+    reached: Vec<Point2>,
+    unreachable: Vec<Point2>,
+}
+
 impl OrderingNode {
     /// A node with no input yet; travel times are costed at `ugv.max_speed_mps`.
     pub fn new(config: OrderingConfig, ugv: &UgvParams) -> Self {
@@ -98,6 +110,30 @@ impl OrderingNode {
             reached: Vec::new(),
             unreachable: Vec::new(),
         }
+    }
+
+    /// What the node knows so far (see [`OrderingState`]); its config is the setup's.
+    pub fn snapshot(&self) -> OrderingState {
+        OrderingState {
+            core: self.ordering.snapshot(),
+            map: self.map.clone(),
+            change: self.change,
+            pose: self.pose,
+            victims: self.victims.clone(),
+            reached: self.reached.clone(),
+            unreachable: self.unreachable.clone(),
+        }
+    }
+
+    /// Take up `state` in place of what the node knows.
+    pub fn restore(&mut self, state: OrderingState) {
+        self.ordering.restore(state.core);
+        self.map = state.map;
+        self.change = state.change;
+        self.pose = state.pose;
+        self.victims = state.victims;
+        self.reached = state.reached;
+        self.unreachable = state.unreachable;
     }
 
     /// Handle one input at `now_us` and emit the order through `emit` when it changed (at

@@ -37,6 +37,20 @@ pub struct PlannerCore {
     no_path_since_us: Option<u64>,
 }
 
+/// What a [`PlannerCore`] knows between inputs: the latest window, pose and target, the
+/// current plan, and since when its target has had no path. Everything else it holds is
+/// fixed by its config (the lattice, the replan rule) or rebuilt by every search (the
+/// distance field, the search buffers), so a fresh core of the same config given this state
+/// ([`PlannerCore::restore`]) plans what the original would have.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PlannerState {
+    grid: Option<GridUpdate>,
+    pose: Option<Pose2>,
+    target: Option<Point2>,
+    plan: Option<Plan>,
+    no_path_since_us: Option<u64>,
+}
+
 impl PlannerCore {
     /// A core with nothing known yet.
     pub fn new(config: PlannerConfig, ugv: &UgvParams) -> Self {
@@ -49,6 +63,26 @@ impl PlannerCore {
             plan: None,
             no_path_since_us: None,
         }
+    }
+
+    /// What the core knows so far (see [`PlannerState`]).
+    pub fn snapshot(&self) -> PlannerState {
+        PlannerState {
+            grid: self.grid.clone(),
+            pose: self.pose,
+            target: self.target,
+            plan: self.plan.clone(),
+            no_path_since_us: self.no_path_since_us,
+        }
+    }
+
+    /// Take up `state` in place of what the core knows; its config stays its own.
+    pub fn restore(&mut self, state: PlannerState) {
+        self.grid = state.grid;
+        self.pose = state.pose;
+        self.target = state.target;
+        self.plan = state.plan;
+        self.no_path_since_us = state.no_path_since_us;
     }
 
     /// Take `input`; when the replan rule says so, plan and return the new plan, numbered

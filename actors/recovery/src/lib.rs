@@ -33,5 +33,5 @@ pub mod watchdog;
 
 pub use blocking::BlockingArea;
 pub use config::RecoveryConfig;
-pub use node::{RecoveryMsg, RecoveryNode, RecoveryOut};
-pub use watchdog::{RecoveryPhase, RecoveryStep, RecoveryWatchdog};
+pub use node::{RecoveryMsg, RecoveryNode, RecoveryOut, RecoveryState};
+pub use watchdog::{RecoveryPhase, RecoveryStep, RecoveryWatchdog, WatchdogState};

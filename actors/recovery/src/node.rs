@@ -11,7 +11,7 @@ use glide_messages::{Pose2, VehicleId, WireMessage};
 use glide_params::UgvParams;
 
 use crate::config::RecoveryConfig;
-use crate::watchdog::{RecoveryStep, RecoveryWatchdog};
+use crate::watchdog::{RecoveryStep, RecoveryWatchdog, WatchdogState};
 
 /// What the recovery node (and its actor) accepts.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -55,7 +55,25 @@ pub struct RecoveryNode {
     pose: Option<Pose2>,
 }
 
+/// What a [`RecoveryNode`] knows between inputs: its watchdog's state and the latest pose.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct RecoveryState {
+    watchdog: WatchdogState,
+    pose: Option<Pose2>,
+}
+
 impl RecoveryNode {
+    /// What the node knows so far (see [`RecoveryState`]); its config is the setup's.
+    pub fn snapshot(&self) -> RecoveryState {
+        RecoveryState { watchdog: self.watchdog.snapshot(), pose: self.pose }
+    }
+
+    /// Take up `state` in place of what the node knows.
+    pub fn restore(&mut self, state: RecoveryState) {
+        self.watchdog.restore(state.watchdog);
+        self.pose = state.pose;
+    }
+
     /// A node watching for vehicle `source` (boot `boot_epoch`), with no pose yet.
     pub fn new(config: RecoveryConfig, ugv: &UgvParams, source: VehicleId, boot_epoch: u64) -> Self {
         Self { watchdog: RecoveryWatchdog::new(config, ugv, source, boot_epoch), pose: None }

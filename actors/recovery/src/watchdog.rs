@@ -11,7 +11,7 @@ use crate::blocking::BlockingArea;
 use crate::config::RecoveryConfig;
 
 /// Where the recovery stands.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum RecoveryPhase {
     /// Watching progress; the tracking controller drives.
     Monitoring,
@@ -45,7 +45,7 @@ pub struct RecoveryStep {
 }
 
 /// The back-off the current recovery runs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct BackOff {
     distance_m: f64,
     timeout_s: f64,
@@ -55,7 +55,7 @@ struct BackOff {
 
 /// A no-path episode: from its first recovery until the vehicle has driven
 /// `rearm_progress_m` under tracking.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct NoPathEpisode {
     attempts: u32,
     driven_m: f64,
@@ -88,7 +88,54 @@ pub struct RecoveryWatchdog {
     clearance_m: (f64, f64),
 }
 
+/// What a [`RecoveryWatchdog`] carries between steps: its phase, the motion history, the
+/// episode bookkeeping and the request counter (its config and the vehicle ids are the
+/// setup's).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct WatchdogState {
+    next_seq: u64,
+    phase: RecoveryPhase,
+    history: VecDeque<(f64, Point2)>,
+    driven_since_request_m: Option<f64>,
+    reversing: bool,
+    back_off: BackOff,
+    no_path: bool,
+    no_path_since: Option<(f64, Point2)>,
+    no_path_episode: Option<NoPathEpisode>,
+    clearance_m: (f64, f64),
+}
+
 impl RecoveryWatchdog {
+    /// What the watchdog carries between steps (see [`WatchdogState`]).
+    pub fn snapshot(&self) -> WatchdogState {
+        WatchdogState {
+            next_seq: self.next_seq,
+            phase: self.phase,
+            history: self.history.clone(),
+            driven_since_request_m: self.driven_since_request_m,
+            reversing: self.reversing,
+            back_off: self.back_off,
+            no_path: self.no_path,
+            no_path_since: self.no_path_since,
+            no_path_episode: self.no_path_episode,
+            clearance_m: self.clearance_m,
+        }
+    }
+
+    /// Take up `state` in place of what the watchdog carries; its config stays its own.
+    pub fn restore(&mut self, state: WatchdogState) {
+        self.next_seq = state.next_seq;
+        self.phase = state.phase;
+        self.history = state.history;
+        self.driven_since_request_m = state.driven_since_request_m;
+        self.reversing = state.reversing;
+        self.back_off = state.back_off;
+        self.no_path = state.no_path;
+        self.no_path_since = state.no_path_since;
+        self.no_path_episode = state.no_path_episode;
+        self.clearance_m = state.clearance_m;
+    }
+
     /// A watchdog on vehicle `source` in boot `boot_epoch` (for the request's `Meta`).
     pub fn new(config: RecoveryConfig, ugv: &UgvParams, source: VehicleId, boot_epoch: u64) -> Self {
         Self {

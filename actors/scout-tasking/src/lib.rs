@@ -18,6 +18,6 @@ pub mod path;
 pub mod tasker;
 
 pub use config::{AdaptiveLeadConfig, ScoutTaskingConfig};
-pub use node::{ScoutTaskingMsg, ScoutTaskingNode};
+pub use node::{ScoutTaskingMsg, ScoutTaskingNode, ScoutTaskingState};
 pub use path::{lead_point, LeadPoint};
-pub use tasker::{extension_target, ScoutInputs, ScoutTasker};
+pub use tasker::{extension_target, ScoutInputs, ScoutTasker, TaskerState};

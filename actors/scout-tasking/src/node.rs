@@ -9,7 +9,7 @@ use glide_messages::local::Plan;
 use glide_messages::{Point2, Pose2, VehicleId, WireMessage};
 
 use crate::config::ScoutTaskingConfig;
-use crate::tasker::{extension_target, ScoutInputs, ScoutTasker};
+use crate::tasker::{extension_target, ScoutInputs, ScoutTasker, TaskerState};
 
 /// What the scout-tasking node (and its actor) accepts.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -35,12 +35,40 @@ pub struct ScoutTaskingNode {
     order: (Option<Point2>, Option<Point2>),
 }
 
+/// What a [`ScoutTaskingNode`] knows between inputs: its tasker's counters and the latest
+/// plan, pose and order.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ScoutTaskingState {
+    tasker: TaskerState,
+    plan: Option<Plan>,
+    pose: Option<(Pose2, f64)>,
+    order: (Option<Point2>, Option<Point2>),
+}
+
 impl ScoutTaskingNode {
     /// A node on vehicle `me` (boot `boot_epoch`) tasking `scout`, with no inputs yet.
     pub fn new(config: ScoutTaskingConfig, me: VehicleId, boot_epoch: u64, scout: VehicleId) -> Self {
         let period_us = ((0.25e6 / config.rate_hz).round() as u64).max(1);
         let tasker = ScoutTasker::new(config, me, boot_epoch, scout);
         Self { tasker, period_us, plan: None, pose: None, order: (None, None) }
+    }
+
+    /// What the node knows so far (see [`ScoutTaskingState`]); its config is the setup's.
+    pub fn snapshot(&self) -> ScoutTaskingState {
+        ScoutTaskingState {
+            tasker: self.tasker.snapshot(),
+            plan: self.plan.clone(),
+            pose: self.pose,
+            order: self.order,
+        }
+    }
+
+    /// Take up `state` in place of what the node knows.
+    pub fn restore(&mut self, state: ScoutTaskingState) {
+        self.tasker.restore(state.tasker);
+        self.plan = state.plan;
+        self.pose = state.pose;
+        self.order = state.order;
     }
 
     /// One input at `now_us`. `Plan`, `Pose` and `Order` replace the latest ones. On `Tick`

@@ -48,10 +48,29 @@ pub struct ScoutTasker {
     next_due_s: Option<f64>,
 }
 
+/// What a [`ScoutTasker`] counts between tasks: the next task number and when the next task
+/// is due (the rest is its config and the vehicle ids).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TaskerState {
+    next_seq: u64,
+    next_due_s: Option<f64>,
+}
+
 impl ScoutTasker {
     /// A tasker on vehicle `source` (boot `boot_epoch`) sending tasks to `scout`.
     pub fn new(config: ScoutTaskingConfig, source: VehicleId, boot_epoch: u64, scout: VehicleId) -> Self {
         Self { config, source, boot_epoch, scout, next_seq: 0, next_due_s: None }
+    }
+
+    /// The next task number and when the next task is due.
+    pub fn snapshot(&self) -> TaskerState {
+        TaskerState { next_seq: self.next_seq, next_due_s: self.next_due_s }
+    }
+
+    /// Take up `state` in place of the tasker's counters.
+    pub fn restore(&mut self, state: TaskerState) {
+        self.next_seq = state.next_seq;
+        self.next_due_s = state.next_due_s;
     }
 
     /// The lead offset for these inputs: the fixed `lead_offset_m`, or the adaptive one.

@@ -24,7 +24,7 @@ pub struct Arrival {
 }
 
 /// What set the speed of the last command (for accounting where a mission's time goes).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
 pub enum SpeedLimit {
     /// Not tracking: stopped and holding (no plan, arrived, off the path, a fault).
     #[default]
@@ -64,7 +64,51 @@ pub struct TrackingController {
     limit: SpeedLimit,
 }
 
+/// What a [`TrackingController`] carries from one tick to the next: the steering's angle
+/// and rate, the speed loop, the path and the progress along it, the arrival bookkeeping
+/// and the last command (the limits and gains are its config).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct ControllerState {
+    steering: (f64, f64),
+    speed: SpeedShaper,
+    path: TrackedPath,
+    plan_seq: Option<u64>,
+    arrived_seq: Option<u64>,
+    pending_arrival: Option<Arrival>,
+    last_time_s: Option<f64>,
+    last: ControlCommand,
+    limit: SpeedLimit,
+}
+
 impl TrackingController {
+    /// What the controller carries between ticks (see [`ControllerState`]).
+    pub fn snapshot(&self) -> ControllerState {
+        ControllerState {
+            steering: self.steering.state(),
+            speed: self.speed,
+            path: self.path.clone(),
+            plan_seq: self.plan_seq,
+            arrived_seq: self.arrived_seq,
+            pending_arrival: self.pending_arrival,
+            last_time_s: self.last_time_s,
+            last: self.last,
+            limit: self.limit,
+        }
+    }
+
+    /// Take up `state` in place of what the controller carries; its config stays its own.
+    pub fn restore(&mut self, state: ControllerState) {
+        self.steering.set_state(state.steering);
+        self.speed = state.speed;
+        self.path = state.path;
+        self.plan_seq = state.plan_seq;
+        self.arrived_seq = state.arrived_seq;
+        self.pending_arrival = state.pending_arrival;
+        self.last_time_s = state.last_time_s;
+        self.last = state.last;
+        self.limit = state.limit;
+    }
+
     /// A controller at rest, road wheels straight.
     pub fn new(config: TrackingConfig, ugv: &UgvParams) -> Self {
         let steering = SteeringLimiter::new(

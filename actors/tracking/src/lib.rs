@@ -29,6 +29,6 @@ pub mod speed;
 pub mod steering;
 
 pub use config::TrackingConfig;
-pub use controller::{Arrival, SpeedLimit, TrackingController};
-pub use node::{TrackingMsg, TrackingNode, TrackingOut};
+pub use controller::{Arrival, ControllerState, SpeedLimit, TrackingController};
+pub use node::{TrackingMsg, TrackingNode, TrackingOut, TrackingState};
 pub use steering::SteeringLimiter;

@@ -10,7 +10,7 @@ use glide_messages::Pose2;
 use glide_params::UgvParams;
 
 use crate::config::TrackingConfig;
-use crate::controller::{Arrival, TrackingController};
+use crate::controller::{Arrival, ControllerState, TrackingController};
 
 /// What the tracking node (and its actor) accepts.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
@@ -41,7 +41,28 @@ pub struct TrackingNode {
     pose: Option<(Pose2, f64)>,
 }
 
+/// What a [`TrackingNode`] knows between inputs: its controller's state and the latest
+/// plan and pose.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct TrackingState {
+    controller: ControllerState,
+    plan: Option<Plan>,
+    pose: Option<(Pose2, f64)>,
+}
+
 impl TrackingNode {
+    /// What the node knows so far (see [`TrackingState`]); its config is the setup's.
+    pub fn snapshot(&self) -> TrackingState {
+        TrackingState { controller: self.controller.snapshot(), plan: self.plan.clone(), pose: self.pose }
+    }
+
+    /// Take up `state` in place of what the node knows.
+    pub fn restore(&mut self, state: TrackingState) {
+        self.controller.restore(state.controller);
+        self.plan = state.plan;
+        self.pose = state.pose;
+    }
+
     /// A node at rest, road wheels straight, with no plan or pose yet.
     pub fn new(config: TrackingConfig, ugv: &UgvParams) -> Self {
         let period_us = period_us(config.rate_hz);

@@ -8,7 +8,7 @@ use glide_messages::{Point2, Pose2};
 const SEARCH_AHEAD_M: f64 = 10.0;
 
 /// A plan's polyline with cumulative arc lengths, and the vehicle's progress along it.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct TrackedPath {
     points: Vec<Point2>,
     arc_m: Vec<f64>,

@@ -11,7 +11,7 @@
 use crate::config::TrackingConfig;
 
 /// PID state of the speed setpoint.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SpeedShaper {
     integral_m: f64,
     last_speed_mps: Option<f64>,

@@ -18,6 +18,18 @@ pub struct SteeringLimiter {
 }
 
 impl SteeringLimiter {
+    /// The commanded angle (rad) and its rate (rad/s) now: the limiter's state, its limits
+    /// being its config.
+    pub fn state(&self) -> (f64, f64) {
+        (self.angle, self.rate)
+    }
+
+    /// Take up an angle and rate [`SteeringLimiter::state`] gave, in place of its own.
+    pub fn set_state(&mut self, (angle, rate): (f64, f64)) {
+        self.angle = angle;
+        self.rate = rate;
+    }
+
     /// A limiter at angle 0, at rest. Limits are magnitudes; non-positive or non-finite
     /// ones are treated as 0 (the angle then stays at 0).
     pub fn new(max_angle_rad: f64, max_rate_rps: f64, max_accel_rps2: f64) -> Self {

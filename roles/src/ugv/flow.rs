@@ -2,18 +2,19 @@
 //! the sinks towards the simulated hardware (the actuator's latest command, the fleet link's
 //! outbox).
 
-use glide_emergency_brake::{BrakeReason, EmergencyBrakeNode, EmergencyBrakeOut};
+use glide_emergency_brake::{BrakeReason, EmergencyBrakeNode, EmergencyBrakeOut, EmergencyBrakeState};
 use glide_mapping::node::{GridUpdate, MappingNode};
+use glide_mapping::{MapInputError, MapperState};
 use glide_messages::local::{ControlCommand, Plan};
 use glide_messages::{VehicleId, WireMessage};
-use glide_ordering::node::OrderingNode;
-use glide_planner::core::PlannerCore;
-use glide_recovery::node::{RecoveryNode, RecoveryOut};
-use glide_scout_tasking::node::ScoutTaskingNode;
-use glide_tracking::node::{TrackingNode, TrackingOut};
+use glide_ordering::node::{OrderingNode, OrderingState};
+use glide_planner::core::{PlannerCore, PlannerState};
+use glide_recovery::node::{RecoveryNode, RecoveryOut, RecoveryState};
+use glide_scout_tasking::node::{ScoutTaskingNode, ScoutTaskingState};
+use glide_tracking::node::{TrackingNode, TrackingOut, TrackingState};
 use glide_tracking::Arrival;
 
-use super::{Delivery, UgvConfig, UgvOutput, UgvWiring};
+use super::{Delivery, UgvConfig, UgvOutput, UgvWiring, WiringState};
 use crate::lockstep::Flow;
 use crate::Edge;
 
@@ -79,7 +80,7 @@ impl UgvNode {
 }
 
 /// What the flow's sinks hold for the simulated hardware and for an observer.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct UgvSinks {
     /// The actuator's latest command, as the emergency brake answered it (drive-by-wire takes it
     /// each period).
@@ -124,7 +125,100 @@ pub struct UgvFlow {
     pub sinks: UgvSinks,
 }
 
+/// The state of every node of the flow at one instant between deliveries: the wiring's, each
+/// core's, the plan counter and the sinks'. What the nodes are built from (the cores'
+/// settings, the vehicle ids, the area) is not in it: a flow built from the same setup and
+/// given this state ([`UgvFlow::restore`]) emits what the original would have for the same
+/// inputs, bit for bit; a flow built with a changed setting shows where that setting makes
+/// the cores part. Every part serialises deterministically (no hash-ordered tables), so
+/// the same state is the same bytes.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct UgvFlowState {
+    /// The wiring's.
+    pub wiring: WiringState,
+    /// Mapping's (map and window).
+    pub mapping: MapperState,
+    /// The planner's.
+    pub planner: PlannerState,
+    /// The last plan number taken.
+    pub plan_seq: u64,
+    /// Ordering's.
+    pub ordering: OrderingState,
+    /// Scout tasking's, when the flow tasks a scout.
+    pub scout_tasking: Option<ScoutTaskingState>,
+    /// Tracking's.
+    pub tracking: TrackingState,
+    /// Recovery's.
+    pub recovery: RecoveryState,
+    /// The emergency brake's.
+    pub emergency_brake: EmergencyBrakeState,
+    /// The sinks'.
+    pub sinks: UgvSinks,
+}
+
+/// Why a flow could not take up a [`UgvFlowState`]: it was taken from a flow of another
+/// shape. The flow is left as it was.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RestoreError {
+    /// The map or window does not fit this flow's mapping settings.
+    Mapping(MapInputError),
+    /// The state has scout tasking and this flow not, or the other way round.
+    ScoutTasking {
+        /// Whether the state has scout tasking.
+        in_state: bool,
+    },
+}
+
+impl std::fmt::Display for RestoreError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RestoreError::Mapping(e) => write!(f, "mapping: {e}"),
+            RestoreError::ScoutTasking { in_state: true } => f.write_str("the state tasks a scout, the flow has none"),
+            RestoreError::ScoutTasking { in_state: false } => f.write_str("the flow tasks a scout, the state has none"),
+        }
+    }
+}
+
+impl std::error::Error for RestoreError {}
+
 impl UgvFlow {
+    /// The state of every node now (see [`UgvFlowState`]).
+    pub fn snapshot(&self) -> UgvFlowState {
+        UgvFlowState {
+            wiring: self.wiring.snapshot(),
+            mapping: self.mapping.snapshot(),
+            planner: self.planner.snapshot(),
+            plan_seq: self.plan_seq,
+            ordering: self.ordering.snapshot(),
+            scout_tasking: self.scout_tasking.as_ref().map(ScoutTaskingNode::snapshot),
+            tracking: self.tracking.snapshot(),
+            recovery: self.recovery.snapshot(),
+            emergency_brake: self.emergency_brake.snapshot(),
+            sinks: self.sinks.clone(),
+        }
+    }
+
+    /// Take up `state` in every node, in place of what they hold; the nodes keep their
+    /// settings. A state of a flow of another shape is refused and the flow left as it was.
+    pub fn restore(&mut self, state: UgvFlowState) -> Result<(), RestoreError> {
+        if state.scout_tasking.is_some() != self.scout_tasking.is_some() {
+            return Err(RestoreError::ScoutTasking { in_state: state.scout_tasking.is_some() });
+        }
+        self.mapping.restore(state.mapping).map_err(RestoreError::Mapping)?;
+        self.wiring.restore(state.wiring);
+        self.planner.restore(state.planner);
+        self.plan_seq = state.plan_seq;
+        self.ordering.restore(state.ordering);
+        if let (Some(node), Some(s)) = (&mut self.scout_tasking, state.scout_tasking) {
+            node.restore(s);
+        }
+        self.tracking.restore(state.tracking);
+        self.recovery.restore(state.recovery);
+        self.emergency_brake.restore(state.emergency_brake);
+        self.sinks = state.sinks;
+        Ok(())
+    }
+
     /// The flow of vehicle `me` under `cfg`, tasking scout `scout` when there is one, kept
     /// inside the fleet's operating `area` when there is one.
     pub fn new(

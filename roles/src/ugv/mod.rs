@@ -34,6 +34,6 @@ mod wiring;
 pub use area_guard::{keep_inside, stays_inside, AREA_MARGIN_M};
 pub use clearance::{clearance, LOOK_M};
 pub use config::UgvConfig;
-pub use flow::{UgvFlow, UgvNode, UgvSinks};
+pub use flow::{RestoreError, UgvFlow, UgvFlowState, UgvNode, UgvSinks};
 pub use victims::{VictimList, SAME_VICTIM_M};
-pub use wiring::{arbitrate, Delivery, UgvOutput, UgvWiring};
+pub use wiring::{arbitrate, Delivery, UgvOutput, UgvWiring, WiringState};

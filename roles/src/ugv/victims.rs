@@ -9,7 +9,7 @@ use glide_messages::Point2;
 pub const SAME_VICTIM_M: f64 = 1.0;
 
 /// The victims known so far, in the order they were first reported.
-#[derive(Debug, Default, Clone, PartialEq)]
+#[derive(Debug, Default, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VictimList {
     victims: Vec<Point2>,
 }

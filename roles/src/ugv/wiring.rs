@@ -117,7 +117,31 @@ pub struct UgvWiring {
     victims: VictimList,
 }
 
+/// What the wiring keeps between outputs: the latest pose (for the area guard) and whether
+/// the guard is braking, the latest window (for the clearance), the victim list. The rest is
+/// the setup's (the vehicle, the area, the radii).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct WiringState {
+    pose: Option<(Pose2, f64)>,
+    guarding: bool,
+    grid: Option<GridUpdate>,
+    victims: VictimList,
+}
+
 impl UgvWiring {
+    /// What the wiring keeps so far (see [`WiringState`]).
+    pub fn snapshot(&self) -> WiringState {
+        WiringState { pose: self.pose, guarding: self.guarding, grid: self.grid.clone(), victims: self.victims.clone() }
+    }
+
+    /// Take up `state` in place of what the wiring keeps.
+    pub fn restore(&mut self, state: WiringState) {
+        self.pose = state.pose;
+        self.guarding = state.guarding;
+        self.grid = state.grid;
+        self.victims = state.victims;
+    }
+
     /// The wiring for a vehicle of `ugv`'s geometry; victims count as reached within
     /// tracking's arrival radius, recovery's blocking area is held for its
     /// `blocked_hold_s`, and a command that would leave the operating `area` brakes with

@@ -1,8 +1,9 @@
 //! `glide sim --mcap FILE`: the lock-step mission's flight recording.
 //!
 //! Core inputs (postcard, replayed by `glide replay`): the flow's setup once, then every
-//! delivery each node handled with its outputs, one channel per node, and every output the
-//! sources injected. Views (Foxglove JSON): the UGV's pose, transform and GNSS fix, the
+//! delivery each node handled with its outputs, one channel per node, every output the
+//! sources injected, and every keyframe interval (10 s of simulated time by default) the
+//! state of every node, between two deliveries. Views (Foxglove JSON): the UGV's pose, transform and GNSS fix, the
 //! plan, the planning window at 1 Hz, the victims, and logs. Log times are simulated time
 //! from [`SIM_EPOCH_UTC_NS`] (2025-01-01T00:00:00Z).
 
@@ -14,8 +15,8 @@ use glide_messages::{Point2, Pose2, WireMessage};
 use glide_recorder::foxglove::{self as fg, WellKnown};
 use glide_recorder::metadata::CLOCK;
 use glide_recorder::{codec, ChannelId, ChannelSpec, FileMetadata, RecordError, Recorder, RecorderConfig};
-use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
-use glide_sim::record::{FlowSetup, FlowTap};
+use glide_roles::ugv::{Delivery, UgvFlow, UgvNode, UgvOutput};
+use glide_sim::record::{FlowSetup, FlowTap, Keyframe};
 
 /// The UTC instant simulated time 0 is recorded at, nanoseconds since the Unix epoch.
 pub(crate) const SIM_EPOCH_UTC_NS: u64 = 1_735_689_600_000_000_000;
@@ -24,6 +25,13 @@ pub(crate) const SIM_EPOCH_UTC_NS: u64 = 1_735_689_600_000_000_000;
 pub(crate) const SETUP_TOPIC: &str = "/ugv/core/setup";
 /// The core-input channel of the sources' outputs.
 pub(crate) const SOURCES_TOPIC: &str = "/ugv/core/sources";
+/// The core-input channel of the flow's keyframes ([`Keyframe`]).
+pub(crate) const KEYFRAME_TOPIC: &str = "/ugv/core/keyframe";
+/// The Rust types the core-input channels carry, as their schemas name them.
+pub(crate) const SETUP_TYPE: &str = "glide_sim::record::FlowSetup";
+pub(crate) const STEP_TYPE: &str = "glide_sim::record::CoreStep";
+pub(crate) const SOURCE_TYPE: &str = "glide_sim::record::SourceOutput";
+pub(crate) const KEYFRAME_TYPE: &str = "glide_sim::record::Keyframe";
 
 /// The core-input channel of `node`.
 pub(crate) fn node_topic(node: UgvNode) -> String {
@@ -68,6 +76,7 @@ struct Channels {
     setup: ChannelId,
     nodes: Vec<ChannelId>,
     sources: ChannelId,
+    keyframe: ChannelId,
     pose: ChannelId,
     transform: ChannelId,
     fix: ChannelId,
@@ -95,6 +104,8 @@ impl Every {
 
 struct State {
     rec: Recorder,
+    /// The keyframe interval, microseconds of simulated time (`None`: no keyframes).
+    keyframe_every_us: Option<u64>,
     ch: Channels,
     /// The fleet datum: latitude, longitude (degrees), altitude (metres).
     datum: (f64, f64, f64),
@@ -117,12 +128,14 @@ pub(crate) struct McapTap {
 
 impl McapTap {
     /// A recording at `path` of a mission built from `setup`, whose vehicle file reads
-    /// `config_text`, around `datum` (latitude, longitude degrees, altitude metres).
+    /// `config_text`, around `datum` (latitude, longitude degrees, altitude metres), with a
+    /// keyframe every `keyframe_every_us` of simulated time (`None`: none).
     pub(crate) fn create(
         path: &Path,
         setup: &FlowSetup,
         config_text: &str,
         datum: (f64, f64, f64),
+        keyframe_every_us: Option<u64>,
     ) -> Result<Self, RecordError> {
         let metadata = FileMetadata::new()
             .vehicle("ugv", "ugv", config_text)
@@ -131,12 +144,13 @@ impl McapTap {
         let cfg = RecorderConfig { sync_chunks: false, ..RecorderConfig::default() };
         let mut rec = Recorder::single_file(path, cfg, metadata)?;
         let ch = Channels {
-            setup: rec.channel(ChannelSpec::core_input(SETUP_TOPIC, "glide_sim::record::FlowSetup")),
+            setup: rec.channel(ChannelSpec::core_input(SETUP_TOPIC, SETUP_TYPE)),
             nodes: UgvNode::ALL
                 .iter()
-                .map(|&n| rec.channel(ChannelSpec::core_input(node_topic(n), "glide_sim::record::CoreStep")))
+                .map(|&n| rec.channel(ChannelSpec::core_input(node_topic(n), STEP_TYPE)))
                 .collect(),
-            sources: rec.channel(ChannelSpec::core_input(SOURCES_TOPIC, "glide_sim::record::SourceOutput")),
+            sources: rec.channel(ChannelSpec::core_input(SOURCES_TOPIC, SOURCE_TYPE)),
+            keyframe: rec.channel(ChannelSpec::core_input(KEYFRAME_TOPIC, KEYFRAME_TYPE)),
             pose: rec.channel(WellKnown::PoseInFrame.channel("/ugv/pose")),
             transform: rec.channel(WellKnown::FrameTransform.channel("/ugv/transform")),
             fix: rec.channel(WellKnown::LocationFix.channel("/ugv/fix")),
@@ -147,6 +161,7 @@ impl McapTap {
         };
         let mut state = State {
             rec,
+            keyframe_every_us,
             ch,
             datum,
             buf: Vec::new(),
@@ -408,6 +423,17 @@ impl FlowTap for McapTap {
             }
             _ => {}
         }
+    }
+
+    fn keyframe_every_us(&self) -> Option<u64> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner()).keyframe_every_us
+    }
+
+    fn keyframe(&mut self, now_us: u64, flow: &UgvFlow) {
+        let keyframe = Keyframe { t_us: now_us, flow: flow.snapshot() };
+        let mut s = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        let channel = s.ch.keyframe;
+        s.core(now_us, channel, &keyframe);
     }
 }
 
