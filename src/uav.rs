@@ -386,7 +386,7 @@ mod tests {
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn the_simulated_uav_reports_where_its_px4_is() {
         // A free port for the bridge to listen on.
-        let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let port = glide_runtime::ports::free_loopback_port().unwrap();
         let cfg = VehicleConfig::parse(&format!(
             "[vehicle]\nname = \"uav-search\"\n[autopilot]\nconnection = \"udpin:127.0.0.1:{port}\"\n[live]\nstart = [12.0, 34.0, 0.0]\n"
         ))

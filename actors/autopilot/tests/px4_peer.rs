@@ -5,7 +5,6 @@ use std::io::{BufRead, BufReader, Read};
 use std::os::unix::fs::PermissionsExt;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use glide_autopilot::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle, AutopilotMsg};
@@ -35,21 +34,10 @@ fn python() -> PathBuf {
     p
 }
 
-/// A free UDP port for the actor to bind, below the kernel's ephemeral range (32768 and up
-/// on Linux): a port the kernel hands out for `bind(0)` — to a parallel test's Python peer,
-/// say — could be taken again between this check and the actor's bind; one below that range
-/// is only ever taken by name. Distinct within this run, and checked free.
+/// A free UDP port for the actor to bind, safe from a parallel test's `bind(0)` taking it
+/// between this check and the actor's bind (see `glide_runtime::ports`).
 fn free_udp_port() -> u16 {
-    static NEXT: AtomicU32 = AtomicU32::new(0);
-    const LOW: u32 = 20_000;
-    const SPAN: u32 = 12_000;
-    let start = std::process::id().wrapping_mul(7_919) % SPAN;
-    loop {
-        let port = (LOW + (start + NEXT.fetch_add(1, Ordering::Relaxed)) % SPAN) as u16;
-        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
-            return port;
-        }
-    }
+    glide_runtime::ports::free_loopback_port().unwrap()
 }
 
 struct Peer {
