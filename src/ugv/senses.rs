@@ -17,8 +17,9 @@
 //! and publishes every return of the revolution as a point cloud on the iceoryx2 service
 //! `<shm.prefix>/<shm.cloud.name>` (`lidar/points`: a `CloudHeader` and 16-byte
 //! `CloudPoint`s, fleet ENU, stamped on CLOCK_MONOTONIC) for any other consumer on the host;
-//! without that service it runs on and raises the warning alarm [`CLOUD_ALARM`]. A receiver thread that dies (its socket failed, or it panicked) fails the child with the
-//! cause, and the supervisor restarts it.
+//! without that service it runs on and raises the warning alarm [`CLOUD_ALARM`]. A receiver
+//! thread that dies (its socket failed, or it panicked) fails the child with the cause, and
+//! the supervisor restarts it.
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
