@@ -205,22 +205,14 @@ fn receive<C: MavConnection<MavMessage>>(
 mod tests {
     use super::*;
     use crate::hold_decision::is_loiter;
-    use mavlink::dialects::common::{MavAutopilot, MavModeFlag, MavState, MavType, HEARTBEAT_DATA};
 
     /// Liveness deadline on the real clock: generous, never a speed assertion.
     const DEADLINE: Duration = Duration::from_secs(30);
 
-    /// A PX4 heartbeat in `custom_mode`, armed.
+    /// A PX4 heartbeat in `custom_mode`, armed, as bytes on the wire.
     fn px4_heartbeat(custom_mode: u32) -> Vec<u8> {
-        let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode,
-            mavtype: MavType::MAV_TYPE_QUADROTOR,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED | MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        });
-        codec::encode_bytes(MavHeader { system_id: 1, component_id: 1, sequence: 0 }, &msg, None)
+        let (header, msg) = crate::hold_decision::tests::px4_heartbeat(1, custom_mode);
+        codec::encode_bytes(header, &msg, None)
     }
 
     /// What the hold sent, as far as the tests tell it apart.

@@ -256,7 +256,7 @@ pub fn is_loiter(msg: &MavMessage) -> bool {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::battery::{PX4_AUTO_SUB_MODE_LAND, PX4_AUTO_SUB_MODE_RTL};
     use crate::mission::controller::PX4_AUTO_SUB_MODE_MISSION;
@@ -272,7 +272,8 @@ mod tests {
         Some(Px4Mode { armed: true, custom_mode })
     }
 
-    fn px4_heartbeat(system_id: u32, custom_mode: u32) -> (MavHeader, MavMessage) {
+    /// An armed PX4's heartbeat in `custom_mode` from `system_id`.
+    pub(crate) fn px4_heartbeat(system_id: u32, custom_mode: u32) -> (MavHeader, MavMessage) {
         let msg = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode,
             mavtype: MavType::MAV_TYPE_QUADROTOR,
