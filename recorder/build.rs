@@ -14,9 +14,17 @@ fn main() {
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "unknown".to_owned());
     println!("cargo:rustc-env=GLIDE_COMMIT={commit}");
-    // A new commit moves HEAD (a branch ref, or HEAD itself when detached).
-    for path in ["../.git/HEAD", "../.git/refs/heads", "../.git/packed-refs"] {
-        if std::path::Path::new(path).exists() {
+    // A new commit moves HEAD: the branch ref it names (a file, or a line of packed-refs),
+    // or HEAD itself when detached.
+    let mut watched = vec!["../.git/HEAD".to_owned(), "../.git/packed-refs".to_owned()];
+    if let Some(branch) = std::fs::read_to_string("../.git/HEAD")
+        .ok()
+        .and_then(|h| h.strip_prefix("ref: ").map(str::trim).map(str::to_owned))
+    {
+        watched.push(format!("../.git/{branch}"));
+    }
+    for path in watched {
+        if std::path::Path::new(&path).exists() {
             println!("cargo:rerun-if-changed={path}");
         }
     }

@@ -117,6 +117,11 @@ pub(crate) struct VehicleConfig {
     /// The inter-vehicle link: the in-process hub, or Zenoh through the durable outbox.
     #[serde(default)]
     pub(crate) link: LinkConfig,
+    /// The flight recorder: MCAP files of what the vehicle knew and decided. A relative
+    /// `dir` is under the vehicle's state directory, as the link's outbox
+    /// ([`glide_link::shell::config::default_data_dir`]).
+    #[serde(default)]
+    pub(crate) recorder: glide_recorder::RecorderConfig,
     /// The file this config was loaded from (absolute), for isolated children to load.
     #[serde(skip)]
     pub(crate) source: Option<PathBuf>,
@@ -164,6 +169,20 @@ impl VehicleConfig {
         config::parse_toml_then(path, src, Self::with_fleet(path))
     }
 
+    /// The settings of the UGV's cores (the sections of the same names).
+    pub(crate) fn ugv_cores(&self) -> glide_roles::ugv::UgvConfig {
+        glide_roles::ugv::UgvConfig {
+            ugv: self.ugv.clone(),
+            mapping: self.mapping.clone(),
+            planner: self.planner.clone(),
+            ordering: self.ordering.clone(),
+            scout_tasking: self.scout_tasking.clone(),
+            tracking: self.tracking.clone(),
+            recovery: self.recovery.clone(),
+            emergency_brake: self.emergency_brake.clone(),
+        }
+    }
+
     /// The fleet's operating area, if its file gives one (validated at load).
     pub(crate) fn area(&self) -> Option<glide_messages::Area> {
         self.fleet.area().ok().flatten()
@@ -183,6 +202,9 @@ impl VehicleConfig {
             cfg.camera_source = cfg.camera_source.clone().resolved(dir);
             cfg.autopilot = cfg.autopilot.clone().resolved(dir);
             cfg.link = cfg.link.clone().resolved(dir);
+            if cfg.recorder.dir.is_relative() {
+                cfg.recorder.dir = glide_link::shell::config::default_data_dir().join(&cfg.recorder.dir);
+            }
             if cfg.detection.classes.is_empty() {
                 cfg.detection.classes = match cfg.role() {
                     Role::UavScout => glide_detection::obstacle_classes(),
@@ -225,6 +247,7 @@ impl Validate for VehicleConfig {
             );
         }
         v.section("heartbeat", &self.heartbeat);
+        v.section("recorder", &self.recorder);
         v.section("mapping", &self.mapping);
         v.section("planner", &self.planner);
         v.section("ordering", &self.ordering);

@@ -209,7 +209,7 @@ async fn live_and_lock_step_give_every_core_the_same_inputs() {
     .unwrap();
     let hub = InProcessHub::new();
     let link: SharedLink = Arc::new(hub.endpoint(VehicleId(1)));
-    let parts = crate::ugv::children_with(&cfg, link, Hardware::Simulated, 1, StateBoard::new(), false).unwrap();
+    let parts = crate::ugv::children_with(&cfg, link, Hardware::Simulated, 1, StateBoard::new(), false, None).unwrap();
     let live: Arc<Mutex<Vec<Entry>>> = Arc::default();
     let traffic: Arc<Mutex<Traffic>> = Arc::default();
     let (tap, tapped) = (live.clone(), traffic.clone());
@@ -235,16 +235,7 @@ async fn live_and_lock_step_give_every_core_the_same_inputs() {
     tree.start().await.unwrap();
     let t0 = monotonic_us();
 
-    let cores = UgvConfig {
-        ugv: cfg.ugv.clone(),
-        mapping: cfg.mapping.clone(),
-        planner: cfg.planner.clone(),
-        ordering: cfg.ordering.clone(),
-        scout_tasking: cfg.scout_tasking.clone(),
-        tracking: cfg.tracking.clone(),
-        recovery: cfg.recovery.clone(),
-        emergency_brake: cfg.emergency_brake.clone(),
-    };
+    let cores = cfg.ugv_cores();
     let flow = UgvFlow::new(&cores, VehicleId(1), 1, Some(VehicleId(3)), cfg.area());
     let (tracking_us, tasking_us) = (flow.tracking_period_us(), flow.scout_tasking_period_us().unwrap());
     let mut ex = LockStep::new(Recording { flow, log: Vec::new() });

@@ -15,6 +15,7 @@ mod inbox;
 mod isolation;
 mod link;
 mod png;
+mod recording;
 mod tree;
 mod uav;
 mod ugv;

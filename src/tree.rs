@@ -15,6 +15,7 @@ use glide_runtime::supervisor::{
 };
 
 use crate::config::VehicleConfig;
+use crate::recording::live::{self as recorder, LiveRecording};
 
 /// The children of `role`'s root supervisor, by name, in start order (config overrides in
 /// `[supervisor.children.<name>]` must name one of them).
@@ -27,11 +28,14 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
     const CAMERA: &str = glide_camera::actor::CHILD_NAME;
     const GEOLOCATION: &str = glide_geolocation::actor::CHILD_NAME;
     const CAMERA_SIM: &str = glide_sim_live::camera::CHILD_NAME;
+    const RECORDER: &str = recorder::CHILD_NAME;
     match role {
+        // `recorder` runs when `[recorder] enabled`;
         // `world` runs only under --simulate (the simulated vehicle and its sensors); `pose`
         // and `lidar` on real hardware, and under --simulate unless `[live] senses = "direct"`.
         Role::Ugv => &[
             HEARTBEAT,
+            RECORDER,
             glide_drive_by_wire::actor::CHILD_NAME,
             world::CHILD_NAME,
             crate::ugv::senses::POSE_CHILD,
@@ -50,10 +54,11 @@ pub(crate) fn child_names(role: Role) -> &'static [&'static str] {
         // `camera` runs only when `[camera_source]` names a built-in source.
         // `geolocation` and `detection` run only when `[detection]` is enabled.
         Role::UavSearch => {
-            &[HEARTBEAT, px4::CHILD_NAME, CAMERA_SIM, AUTOPILOT, STATE_CHILD, CAMERA, GEOLOCATION, DETECTION]
+            &[HEARTBEAT, RECORDER, px4::CHILD_NAME, CAMERA_SIM, AUTOPILOT, STATE_CHILD, CAMERA, GEOLOCATION, DETECTION]
         }
         Role::UavScout => &[
             HEARTBEAT,
+            RECORDER,
             px4::CHILD_NAME,
             CAMERA_SIM,
             AUTOPILOT,
@@ -81,6 +86,9 @@ pub(crate) enum BuildError {
     /// The UAV's children.
     #[error(transparent)]
     Uav(#[from] crate::uav::UavError),
+    /// The flight recorder cannot start.
+    #[error("recorder: {0}")]
+    Recorder(#[from] glide_recorder::RecordError),
 }
 
 /// A vehicle's tree and what its actors share outside it.
@@ -92,6 +100,8 @@ pub(crate) struct VehicleTree {
     pub(crate) board: StateBoard,
     /// What the vehicle waits for before it reports ready (a warming detector).
     pub(crate) readiness: Readiness,
+    /// The flight recording, to close once the tree has stopped.
+    pub(crate) recording: Option<Arc<LiveRecording>>,
 }
 
 /// Build the tree of `cfg`'s vehicle, talking over `link`, with real or simulated hardware.
@@ -107,12 +117,18 @@ pub(crate) fn build(
     let heartbeat = HeartbeatShared::new(link.clone(), boot_epoch, board.clone(), cfg.heartbeat.clone());
     let mut spec: SupervisorSpec = cfg.supervisor.root_spec();
     let mut children: Vec<ChildSpec> = vec![glide_heartbeat::child(heartbeat.clone())];
+    let setup = (role == Role::Ugv).then(|| crate::ugv::flow_setup(cfg, hardware, link.vehicle(), boot_epoch));
+    let recording = LiveRecording::open(cfg, setup.as_ref())?;
+    if let Some(rec) = &recording {
+        children.push(recorder::child(rec.clone(), board.clone()));
+    }
     let mut hooks: Vec<Arc<dyn SafeState>> = Vec::new();
     let mut ugv = None;
     let mut uav: Option<crate::uav::UavParts> = None;
     match role {
         Role::Ugv => {
-            let parts = crate::ugv::children(cfg, link.clone(), hardware, boot_epoch, board.clone())?;
+            let parts =
+                crate::ugv::children(cfg, link.clone(), hardware, boot_epoch, board.clone(), recording.clone())?;
             children.extend(parts.children);
             hooks.push(Arc::new(parts.brake_hold));
             ugv = Some((parts.peers, parts.progress));
@@ -135,7 +151,7 @@ pub(crate) fn build(
     if let Some(parts) = &uav {
         parts.bind(tree.registry())?;
     }
-    Ok(VehicleTree { tree: Arc::new(tree), board, readiness })
+    Ok(VehicleTree { tree: Arc::new(tree), board, readiness, recording })
 }
 
 /// The role's safe state: every role announces it to the fleet, next to the role's own
@@ -153,24 +169,28 @@ mod tests {
 
     #[test]
     fn every_role_starts_with_the_heartbeat() {
+        let dir = tempfile::tempdir().unwrap();
         for (name, role) in [("ugv", Role::Ugv), ("uav-search", Role::UavSearch), ("uav-scout", Role::UavScout)] {
-            let cfg = VehicleConfig::parse(&format!("[vehicle]\nname = \"{name}\"\n")).unwrap();
+            let text = format!("[vehicle]\nname = \"{name}\"\n[recorder]\ndir = {:?}\n", dir.path().join(name));
+            let cfg = VehicleConfig::parse(&text).unwrap();
             assert_eq!(cfg.role(), role);
             let link: SharedLink = Arc::new(InProcessHub::new().endpoint(VehicleId(1)));
             let t = build(&cfg, link, Hardware::Simulated, 1).unwrap();
             let paths = t.tree.registry().paths();
             assert_eq!(paths[1], format!("{name}/heartbeat"));
+            assert_eq!(paths[2], format!("{name}/recorder"));
             // Every child but the UAVs' `camera-sim`, `camera`, `geolocation` and `detection`
             // (not configured here); the UGV's own `pose` and `lidar` run on the world's packets.
             let expected = child_names(role).len() - 4 * usize::from(role != Role::Ugv);
             assert_eq!(paths.len(), 1 + expected);
+            t.recording.unwrap().close().unwrap();
         }
     }
 
     #[test]
     fn a_built_in_camera_source_starts_before_the_detector() {
         let mut cfg = VehicleConfig::parse(
-            "[vehicle]\nname = \"uav-search\"\n[camera_source]\nkind = \"folder\"\n[camera_source.folder]\npath = \"frames\"\n[detection]\nenabled = true\nmodel = \"m.onnx\"\n",
+            "[vehicle]\nname = \"uav-search\"\n[camera_source]\nkind = \"folder\"\n[camera_source.folder]\npath = \"frames\"\n[detection]\nenabled = true\nmodel = \"m.onnx\"\n[recorder]\nenabled = false\n",
         )
         .unwrap();
         // The detector's process is started with the config file's path.

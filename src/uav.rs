@@ -388,7 +388,7 @@ mod tests {
         // A free port for the bridge to listen on.
         let port = glide_runtime::ports::free_loopback_port().unwrap();
         let cfg = VehicleConfig::parse(&format!(
-            "[vehicle]\nname = \"uav-search\"\n[autopilot]\nconnection = \"udpin:127.0.0.1:{port}\"\n[live]\nstart = [12.0, 34.0, 0.0]\n"
+            "[vehicle]\nname = \"uav-search\"\n[autopilot]\nconnection = \"udpin:127.0.0.1:{port}\"\n[live]\nstart = [12.0, 34.0, 0.0]\n[recorder]\nenabled = false\n"
         ))
         .unwrap();
         let link: glide_runtime::link::SharedLink = std::sync::Arc::new(InProcessHub::new().endpoint(VehicleId(2)));

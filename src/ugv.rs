@@ -11,22 +11,30 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use glide_drive_by_wire::actor::{self as dbw, DbwMsg, DbwPeerMsg, FirmwareMemory, SharedPacmod, UgvBrakeHold};
 use glide_emergency_brake::actor::{BrakeShellCounters, EmergencyBrakeMsg};
+use glide_emergency_brake::EmergencyBrakeOut;
 use glide_mapping::actor::MappingMsg;
 use glide_mapping::grid_service::GridOut;
+use glide_mapping::node::GridUpdate;
+use glide_messages::local::Plan;
 use glide_messages::wire::WireMessage;
 use glide_messages::{Area, Point2, VehicleId};
 use glide_ordering::actor::OrderingMsg;
+use glide_ordering::node::OrderUpdate;
 use glide_planner::actor::PlannerMsg;
 use glide_recovery::actor::RecoveryMsg;
-use glide_roles::ugv::{Delivery, UgvOutput, UgvWiring};
+use glide_recovery::node::RecoveryOut;
+use glide_roles::ugv::{Delivery, UgvNode, UgvOutput, UgvWiring};
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, LookupError, PanelBoard, Peer, Registry, Severity};
+use glide_runtime::tap::CoreTap;
 use glide_scout_tasking::actor::ScoutTaskingMsg;
 use glide_tracking::actor::TrackingMsg;
 use glide_tracking::Arrival;
+use glide_tracking::TrackingOut;
 
 use crate::config::VehicleConfig;
+use crate::recording::live::LiveRecording;
 
 /// Every UGV actor's handle, bound after the tree is built.
 #[derive(Clone)]
@@ -57,6 +65,8 @@ pub(crate) struct UgvPeers {
     link: SharedLink,
     /// Sees the wiring's traffic (set once).
     tap: Arc<OnceLock<DeliveryTap>>,
+    /// The flight recorder: what the sinks get and the sources inject.
+    recording: Option<Arc<LiveRecording>>,
 }
 
 /// What a tap sees: every output the wiring routes and every input it delivers, in order.
@@ -73,7 +83,13 @@ pub(crate) enum Tapped<'a> {
 pub(crate) type DeliveryTap = Arc<dyn Fn(Tapped<'_>) + Send + Sync>;
 
 impl UgvPeers {
-    fn new(cfg: &VehicleConfig, area: Option<Area>, progress: MissionProgress, link: SharedLink) -> Self {
+    fn new(
+        cfg: &VehicleConfig,
+        area: Option<Area>,
+        progress: MissionProgress,
+        link: SharedLink,
+        recording: Option<Arc<LiveRecording>>,
+    ) -> Self {
         Self {
             dbw: Peer::named(dbw::CHILD_NAME),
             mapping: Peer::named(glide_mapping::actor::CHILD_NAME),
@@ -88,6 +104,7 @@ impl UgvPeers {
             progress,
             link,
             tap: Arc::default(),
+            recording,
         }
     }
 
@@ -113,6 +130,15 @@ impl UgvPeers {
         wiring.route(out, &mut |_edge, delivery| self.deliver(delivery));
     }
 
+    /// Route one output of a source outside the flow (the pose, the LiDAR, the fleet link,
+    /// the simulated world), recorded as the sources' input first.
+    pub(crate) fn source(&self, out: UgvOutput) {
+        if let Some(rec) = &self.recording {
+            rec.source(glide_runtime::clock::monotonic_us(), &out);
+        }
+        self.emit(out);
+    }
+
     /// Let `tap` see the wiring's traffic from now on (once; a second tap is ignored).
     #[cfg_attr(not(test), allow(dead_code))]
     pub(crate) fn tap(&self, tap: DeliveryTap) {
@@ -122,6 +148,19 @@ impl UgvPeers {
     fn deliver(&self, delivery: Delivery) {
         if let Some(tap) = self.tap.get() {
             tap(Tapped::Delivery(&delivery));
+        }
+        if let Some(rec) = &self.recording {
+            // The cores' steps are recorded in their shells; the sinks' here.
+            if matches!(
+                delivery,
+                Delivery::DriveByWire(_)
+                    | Delivery::GridService(_)
+                    | Delivery::VictimReached(_)
+                    | Delivery::VictimUnreachable(_)
+                    | Delivery::Link(_)
+            ) {
+                rec.sink(glide_runtime::clock::monotonic_us(), &delivery);
+            }
         }
         match delivery {
             Delivery::Mapping(m) => self.mapping.send(m),
@@ -233,6 +272,18 @@ impl MissionProgress {
     }
 }
 
+/// The tap of `node` when the vehicle records: its inputs as the wiring delivers them, its
+/// outputs as the lock-step flow emits them (`None`: left out, as the flow leaves out the
+/// brake's engagements and releases, which are alarms).
+fn tap_of<I: Send + 'static, O: 'static>(
+    rec: Option<&Arc<LiveRecording>>,
+    node: UgvNode,
+    input: fn(I) -> Delivery,
+    output: fn(&O) -> Option<UgvOutput>,
+) -> CoreTap<I, O> {
+    rec.and_then(|r| r.tap(node, input, output))
+}
+
 /// What building the UGV's part of the tree leaves for the rest.
 pub(crate) struct UgvParts {
     /// The children, in start order.
@@ -256,8 +307,37 @@ pub(crate) fn children(
     hardware: Hardware,
     boot_epoch: u64,
     board: glide_heartbeat::StateBoard,
+    recording: Option<Arc<LiveRecording>>,
 ) -> Result<UgvParts, crate::isolation::IsolationError> {
-    children_with(cfg, link, hardware, boot_epoch, board, true)
+    children_with(cfg, link, hardware, boot_epoch, board, true, recording)
+}
+
+/// The fleet's operating area (under `--simulate` without one, the simulated world's when
+/// `world` runs) and the scout the UGV tasks (itself when the fleet has none).
+fn area_and_scout(cfg: &VehicleConfig, hardware: Hardware, world: bool, me: VehicleId) -> (Option<Area>, VehicleId) {
+    let simulated_world = hardware == Hardware::Simulated && world;
+    let area = cfg.area().or_else(|| simulated_world.then(|| cfg.live.load_world().ok().map(|w| w.area)).flatten());
+    let scout = cfg.fleet.vehicles.iter().find(|v| v.role == Role::UavScout).map(|v| VehicleId(v.id)).unwrap_or(me);
+    (area, scout)
+}
+
+/// What the UGV's flow is built from, as the live tree builds it ([`children`]): the flight
+/// recording's setup, from which `glide replay` builds the same cores.
+pub(crate) fn flow_setup(
+    cfg: &VehicleConfig,
+    hardware: Hardware,
+    me: VehicleId,
+    boot_epoch: u64,
+) -> glide_sim::record::FlowSetup {
+    let (area, scout) = area_and_scout(cfg, hardware, true, me);
+    glide_sim::record::FlowSetup {
+        cores: cfg.ugv_cores(),
+        me,
+        boot_epoch,
+        scout: Some(scout),
+        area: area.map(|a| a.vertices().to_vec()),
+        prior: glide_sim::record::MapPrior::default(),
+    }
 }
 
 /// [`children`], with the live world under simulated hardware only when `world` (a test
@@ -269,16 +349,14 @@ pub(crate) fn children_with(
     boot_epoch: u64,
     board: glide_heartbeat::StateBoard,
     world: bool,
+    recording: Option<Arc<LiveRecording>>,
 ) -> Result<UgvParts, crate::isolation::IsolationError> {
     let progress = MissionProgress::default();
-    // The fleet's operating area; under `--simulate` without one, the simulated world's.
-    let simulated_world = hardware == Hardware::Simulated && world;
-    let area = cfg.area().or_else(|| simulated_world.then(|| cfg.live.load_world().ok().map(|w| w.area)).flatten());
-    let peers = UgvPeers::new(cfg, area.clone(), progress.clone(), link.clone());
+    let me = link.vehicle();
+    let (area, scout) = area_and_scout(cfg, hardware, world, me);
+    let peers = UgvPeers::new(cfg, area.clone(), progress.clone(), link.clone(), recording.clone());
     let memory = FirmwareMemory::default();
     let sim = (hardware == Hardware::Simulated).then(SharedPacmod::new);
-    let me = link.vehicle();
-    let scout = cfg.fleet.vehicles.iter().find(|v| v.role == Role::UavScout).map(|v| VehicleId(v.id)).unwrap_or(me);
 
     let mut children = vec![dbw::child(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory.clone(), sim.clone())];
     let own_senses = senses::plan(cfg, hardware, world);
@@ -291,33 +369,46 @@ pub(crate) fn children_with(
             packets: own_senses.as_ref().and_then(|o| o.packets.clone()),
         };
         let p = peers.clone();
-        let out = glide_sim_live::VehicleOut { senses: Arc::new(move |o| p.emit(o)), dbw: peers.dbw.clone() };
+        let out = glide_sim_live::VehicleOut { senses: Arc::new(move |o| p.source(o)), dbw: peers.dbw.clone() };
         children.push(glide_sim_live::child(setup, sim.clone(), out, board));
     }
     if let Some(own) = own_senses {
         let p = peers.clone();
-        children.extend(own.children(Arc::new(move |o| p.emit(o))));
+        children.extend(own.children(Arc::new(move |o| p.source(o))));
     }
     let p = peers.clone();
     let grid = Arc::new(move |u| p.emit(UgvOutput::Grid(u)));
-    children.push(glide_mapping::actor::child(cfg.mapping.clone(), cfg.ugv.clone(), area, grid));
+    let rec = recording.as_ref();
+    let tap = tap_of(rec, UgvNode::Mapping, Delivery::Mapping, |u: &GridUpdate| Some(UgvOutput::Grid(u.clone())));
+    children.push(glide_mapping::actor::child(cfg.mapping.clone(), cfg.ugv.clone(), area, grid, tap));
     let p = peers.clone();
     let plans = Arc::new(move |plan| p.emit(UgvOutput::Plan(plan)));
     let isolated = crate::isolation::process_args(cfg, glide_planner::isolated::CHILD_NAME)?;
-    children.push(glide_planner::actor::child(cfg.planner.clone(), cfg.ugv.clone(), plans, isolated));
+    let tap = tap_of(rec, UgvNode::Planner, Delivery::Planner, |p: &Plan| Some(UgvOutput::Plan(p.clone())));
+    children.push(glide_planner::actor::child(cfg.planner.clone(), cfg.ugv.clone(), plans, isolated, tap));
     let p = peers.clone();
     let orders = Arc::new(move |o| p.emit(UgvOutput::Order(o)));
     let recomputations = Arc::new(AtomicU64::new(0));
+    let tap = tap_of(rec, UgvNode::Ordering, Delivery::Ordering, |o: &OrderUpdate| Some(UgvOutput::Order(o.clone())));
     children.push(
-        glide_ordering::actor::child(cfg.ordering.clone(), cfg.ugv.clone(), orders, recomputations.clone())
+        glide_ordering::actor::child(cfg.ordering.clone(), cfg.ugv.clone(), orders, recomputations.clone(), tap)
             .with_counter("recomputations", recomputations),
     );
-    children.push(glide_scout_tasking::actor::child(cfg.scout_tasking.clone(), link.clone(), scout, boot_epoch));
+    let tap = tap_of(rec, UgvNode::ScoutTasking, Delivery::ScoutTasking, |t: &WireMessage| {
+        Some(UgvOutput::Outbound(t.clone()))
+    });
+    children.push(glide_scout_tasking::actor::child(cfg.scout_tasking.clone(), link.clone(), scout, boot_epoch, tap));
     let p = peers.clone();
     let commands = Arc::new(move |c| p.emit(UgvOutput::Command(c)));
     let p = peers.clone();
     let arrivals = Arc::new(move |a| p.emit(UgvOutput::Arrival(a)));
-    children.push(glide_tracking::actor::child(cfg.tracking.clone(), cfg.ugv.clone(), commands, arrivals));
+    let tap = tap_of(rec, UgvNode::Tracking, Delivery::Tracking, |o: &TrackingOut| {
+        Some(match o {
+            TrackingOut::Command(c) => UgvOutput::Command(*c),
+            TrackingOut::Arrival(a) => UgvOutput::Arrival(*a),
+        })
+    });
+    children.push(glide_tracking::actor::child(cfg.tracking.clone(), cfg.ugv.clone(), commands, arrivals, tap));
     let p = peers.clone();
     let recovery = Arc::new(move |answered, step: glide_recovery::RecoveryStep| {
         if step.replan {
@@ -325,12 +416,19 @@ pub(crate) fn children_with(
         }
         p.emit(UgvOutput::Recovery { answered, step });
     });
+    let tap = tap_of(rec, UgvNode::Recovery, Delivery::Recovery, |o: &RecoveryOut| {
+        Some(match o {
+            RecoveryOut::Request(msg) => UgvOutput::Outbound(msg.clone()),
+            RecoveryOut::Step { answered, step } => UgvOutput::Recovery { answered: *answered, step: step.clone() },
+        })
+    });
     children.push(glide_recovery::actor::child(
         cfg.recovery.clone(),
         cfg.ugv.clone(),
         link.clone(),
         boot_epoch,
         recovery,
+        tap,
     ));
     let p = peers.clone();
     let checked = Arc::new(move |c| p.emit(UgvOutput::Actuator(c)));
@@ -339,9 +437,13 @@ pub(crate) fn children_with(
         cfg.ugv.clone(),
         checked,
         BrakeShellCounters::default(),
+        tap_of(rec, UgvNode::EmergencyBrake, Delivery::EmergencyBrake, |o: &EmergencyBrakeOut| match o {
+            EmergencyBrakeOut::Command(c) => Some(UgvOutput::Actuator(*c)),
+            EmergencyBrakeOut::Engaged(_) | EmergencyBrakeOut::Released(_) => None,
+        }),
     ));
     let p = peers.clone();
-    children.push(crate::inbox::child(link, Arc::new(move |msg| p.emit(UgvOutput::Fleet(msg)))));
+    children.push(crate::inbox::child(link, Arc::new(move |msg| p.source(UgvOutput::Fleet(msg)))));
     let brake_hold = UgvBrakeHold::new(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory, sim);
     Ok(UgvParts { children, peers, brake_hold, progress })
 }

@@ -3,7 +3,8 @@
 //! detector on its rendered camera, the scout maps ahead of the ground vehicle over the
 //! link, and the ground vehicle drives to both; on the line-barrier scene with `--chaos` the
 //! same under a killed detector, a cut link and a killed scout process; `glide fleet stop`
-//! mid-mission holds every vehicle before it stops them. One fleet at a time (each is three vehicle processes
+//! mid-mission holds every vehicle before it stops them. Each vehicle records the mission,
+//! and the ground vehicle's recording replays through its cores. One fleet at a time (each is three vehicle processes
 //! on this host's cores).
 
 use std::path::{Path, PathBuf};
@@ -11,6 +12,7 @@ use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use glide_recorder::read::read_file;
 use serde_json::Value;
 
 mod support;
@@ -108,6 +110,41 @@ fn the_fleet_finds_both_victims_and_drives_to_each_without_touching_an_obstacle(
     assert!(s["resources"]["uav-search"]["cpu_s"].as_f64().unwrap() > 0.0, "{s}");
     assert_held_and_stopped(&s, &out);
     assert!(out.join("fleet.png").is_file() && out.join("fleet.svg").is_file());
+    assert_recorded(&s);
+}
+
+/// Each vehicle recorded the mission: its pose and its supervisor's events, on one UTC
+/// timeline with the others; the ground vehicle's recording replays through its cores to
+/// the outputs they gave live.
+fn assert_recorded(s: &Value) {
+    let mut spans = Vec::new();
+    for (name, role) in [("ugv", "ugv"), ("uav-search", "uav-search"), ("uav-scout", "uav-scout")] {
+        let files = s["recordings"][name].as_array().unwrap_or_else(|| panic!("{name}'s recordings: {s}"));
+        assert_eq!(files.len(), 1, "{name}: one file for a mission this short: {files:?}");
+        let path = PathBuf::from(files[0].as_str().unwrap());
+        let r = read_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(r.truncated.is_none(), "{name}'s file was finished: {:?}", r.truncated);
+        assert_eq!(r.metadata("glide.vehicle").unwrap()["name"], name);
+        assert_eq!(r.metadata("glide.clock").unwrap()["clock"], "utc");
+        assert!(r.metadata("glide.datum").is_some());
+        for view in ["pose", "fix", "log"] {
+            assert!(r.messages_of(&format!("/{role}/{view}")).count() > 0, "{name} recorded /{role}/{view}");
+        }
+        let times: Vec<u64> = r.messages.iter().map(|m| m.log_time_ns).collect();
+        spans.push((*times.iter().min().unwrap(), *times.iter().max().unwrap()));
+        if name == "ugv" {
+            let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("replay").arg(&path).output().unwrap();
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert!(
+                out.status.success() && stdout.contains(": identical"),
+                "{stdout}{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+    // The three recordings overlap in UTC: the vehicles ran at the same time.
+    let (start, end) = (spans.iter().map(|s| s.0).max().unwrap(), spans.iter().map(|s| s.1).min().unwrap());
+    assert!(start < end, "the recordings share one timeline: {spans:?}");
 }
 
 #[test]

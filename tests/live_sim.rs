@@ -5,7 +5,9 @@
 //! never touch the wall, and stop cleanly on SIGTERM: with the planner in its own process
 //! SIGKILLed mid-mission, and (opt-in, see below) with the paper's 10 m window, where only
 //! the recovery gets it out. The same mission with every process whole, against the
-//! lock-step one, is in tests/live_senses.rs.
+//! lock-step one, is in tests/live_senses.rs. The vehicle's flight recording of the mission
+//! then replays through the cores to the live cores' outputs, the planner's restart
+//! included.
 
 use std::process::Command;
 use std::sync::Mutex;
@@ -67,7 +69,8 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     std::fs::write(
         &config,
         format!(
-            "[vehicle]\nname = \"ugv\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[supervisor.children.planner]\nisolation = \"{}\"\n\n[shm]\nprefix = \"glide/live-test-{}/ugv\"\n\n[lidar]\nwindow_side_m = {lidar_window_m:?}\n\n[live]\nworld = \"{}\"\n",
+            "[vehicle]\nname = \"ugv\"\n\n[recorder]\ndir = \"{}\"\n\n[supervisor]\nruntime_dir = \"{}\"\n\n[supervisor.children.planner]\nisolation = \"{}\"\n\n[shm]\nprefix = \"glide/live-test-{}/ugv\"\n\n[lidar]\nwindow_side_m = {lidar_window_m:?}\n\n[live]\nworld = \"{}\"\n",
+            dir.path().join("recordings").display(),
             dir.path().join("run").display(),
             if isolate_planner { "process" } else { "in_process" },
             std::process::id(),
@@ -162,7 +165,25 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     let log = std::fs::read_to_string(&log).unwrap();
     assert!(log.contains("victim reached"), "no arrival logged");
     assert!(!log.contains("touches an obstacle"), "the vehicle touched the wall:\n{log}");
+    replays_identically(&dir.path().join("recordings"), if killed.is_some() { 1 } else { 0 });
     log
+}
+
+/// The mission's flight recording (one file) replays through the cores to the outputs the
+/// live cores gave, bit for bit, with `restarts` cores started afresh on the way.
+fn replays_identically(recordings: &std::path::Path, restarts: u32) {
+    let files: Vec<_> = std::fs::read_dir(recordings).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(files.len(), 1, "one recording: {files:?}");
+    let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("replay").arg(&files[0]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "replay of the live recording:\n{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("identical"), "{stdout}");
+    let expected = match restarts {
+        0 => "matched)".to_owned(),
+        1 => "1 core restart)".to_owned(),
+        n => format!("{n} core restarts)"),
+    };
+    assert!(stdout.contains(&expected), "{restarts} restarts replayed: {stdout}");
 }
 
 #[test]

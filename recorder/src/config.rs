@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
 /// How chunks are compressed.
@@ -82,5 +83,38 @@ impl RecorderConfig {
     /// The file age limit, nanoseconds.
     pub(crate) fn max_file_age_ns(&self) -> u64 {
         (self.max_file_age_s.max(1e-3) * 1e9) as u64
+    }
+}
+
+impl Validate for RecorderConfig {
+    fn validate(&self, v: &mut Validator) {
+        v.check("dir", !self.dir.as_os_str().is_empty(), "the recording directory is empty");
+        v.check("max_file_bytes", self.max_file_bytes > 0, "a file must hold at least one byte");
+        v.positive("max_file_age_s", self.max_file_age_s);
+        v.check("quota_bytes", self.quota_bytes > 0, "the quota must be at least one byte");
+        v.range("chunk_interval_s", self.chunk_interval_s, 0.001, 60.0);
+        v.check("chunk_bytes", self.chunk_bytes > 0, "a chunk must hold at least one byte");
+        v.check("core_queue", self.core_queue > 0, "the core-input queue must hold at least one message");
+        v.check("view_queue", self.view_queue > 0, "the view queue must hold at least one message");
+        v.positive("camera_hz", self.camera_hz);
+        v.check("camera_width_px", self.camera_width_px > 0, "the camera view must be at least one pixel wide");
+        v.positive("grid_hz", self.grid_hz);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_valid_and_bad_values_are_named() {
+        let mut v = Validator::new();
+        RecorderConfig::default().validate(&mut v);
+        assert!(v.into_problems().is_empty());
+        let bad = RecorderConfig { chunk_interval_s: 0.0, core_queue: 0, camera_hz: f64::NAN, ..Default::default() };
+        let mut v = Validator::new();
+        bad.validate(&mut v);
+        let keys: Vec<String> = v.into_problems().into_iter().map(|(k, _)| k).collect();
+        assert_eq!(keys, ["chunk_interval_s", "core_queue", "camera_hz"]);
     }
 }

@@ -11,6 +11,7 @@
 //! * [`shm`]: zero-copy on-host transport over iceoryx2 (camera frames, grids).
 //! * [`supervisor`]: the OTP-style supervision tree, stable actor handles, the safe state.
 //! * [`control`]: the local control channel of a running process (`glide status`, `kill`).
+//! * [`tap`]: what an actor shell shows a flight recorder (each step of its core).
 //! * [`telemetry`]: tracing set-up (human or JSON).
 
 #![warn(missing_docs, unreachable_pub)]
@@ -26,4 +27,5 @@ pub mod ports;
 pub mod sd_notify;
 pub mod shm;
 pub mod supervisor;
+pub mod tap;
 pub mod telemetry;

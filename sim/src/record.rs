@@ -63,6 +63,16 @@ pub struct CoreStep {
     pub outputs: Vec<UgvOutput>,
 }
 
+/// A node started afresh (a live vehicle's actor started or restarted; its core starts from
+/// the setup's initial state): a core-input record. Replay starts that node afresh too.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CoreStart {
+    /// When, microseconds of the vehicle's clock.
+    pub t_us: u64,
+    /// The node.
+    pub node: UgvNode,
+}
+
 /// An output a source outside the flow injected: a core-input record.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SourceOutput {

@@ -9,7 +9,7 @@
 //! compares; a changed setting (`planner.lambda`) shows where decisions part.
 
 use glide_roles::lockstep::Flow;
-use glide_roles::ugv::{Delivery, RestoreError, UgvFlow, UgvFlowState, UgvOutput};
+use glide_roles::ugv::{Delivery, RestoreError, UgvFlow, UgvFlowState, UgvNode, UgvOutput};
 
 use crate::record::{FlowSetup, Keyframe};
 
@@ -58,6 +58,25 @@ impl CoreReplay {
     pub fn step(&mut self, t_us: u64, input: Delivery, outputs: &mut Vec<UgvOutput>) {
         outputs.clear();
         self.flow.handle(t_us, input, &mut |o| outputs.push(o));
+    }
+
+    /// Start `node` afresh, as `setup` builds it, as a live vehicle's actor does when it
+    /// restarts; the other nodes keep their state. The planner keeps its plan counter (the
+    /// live planner numbers plans across restarts); a sink has no state to lose.
+    pub fn restart(&mut self, node: UgvNode, setup: &FlowSetup) -> Result<(), ReplayError> {
+        let fresh = setup.build().map_err(ReplayError::Area)?.snapshot();
+        let mut state = self.flow.snapshot();
+        match node {
+            UgvNode::Mapping => state.mapping = fresh.mapping,
+            UgvNode::Planner => state.planner = fresh.planner,
+            UgvNode::Ordering => state.ordering = fresh.ordering,
+            UgvNode::ScoutTasking => state.scout_tasking = fresh.scout_tasking,
+            UgvNode::Tracking => state.tracking = fresh.tracking,
+            UgvNode::Recovery => state.recovery = fresh.recovery,
+            UgvNode::EmergencyBrake => state.emergency_brake = fresh.emergency_brake,
+            UgvNode::DriveByWire | UgvNode::GridService | UgvNode::Progress | UgvNode::Link => return Ok(()),
+        }
+        self.flow.restore(state).map_err(ReplayError::Keyframe)
     }
 
     /// The state of every node now (the wiring's stays as it started: replay steps the

@@ -3,6 +3,9 @@
 //! recorded one bit for bit. `--set planner.lambda=3` changes a core's setting first, to see
 //! where its decisions would have parted.
 //!
+//! A live vehicle's recording also says when each actor started or restarted
+//! (`/ugv/core/starts`): that core starts afresh there, as the actor's did.
+//!
 //! A recording whose first core input after the setup is a keyframe (a slice that
 //! `--extract FROM..TO` wrote, [`extract`]) is replayed from that keyframe's state. Every
 //! later keyframe is checked against the replayed cores' state (the wiring's and the
@@ -17,10 +20,10 @@ use glide_recorder::read::{read_file, Recording};
 use glide_recorder::{codec, metadata};
 use glide_roles::ugv::UgvFlowState;
 use glide_roles::ugv::{UgvNode, UgvOutput};
-use glide_sim::record::{CoreStep, FlowSetup, Keyframe};
+use glide_sim::record::{CoreStart, CoreStep, FlowSetup, Keyframe};
 use glide_sim::replay::CoreReplay;
 
-use crate::cli::sim::mcap::{node_topic, KEYFRAME_TOPIC, SETUP_TOPIC};
+use crate::recording::ugv::{node_topic, KEYFRAME_TOPIC, SETUP_TOPIC, STARTS_TOPIC};
 use extract::MissionSpan;
 
 /// Arguments of `glide replay`.
@@ -92,15 +95,22 @@ pub(crate) fn main(args: Args) -> ExitCode {
         }
     }
     match replay(&recording, &setup) {
-        Ok(Outcome::Identical { inputs, cores, from_us, keyframes }) => {
+        Ok(Outcome::Identical { inputs, cores, from_us, keyframes, restarts }) => {
             let from = from_us.map_or_else(String::new, |t| format!(" from the keyframe at {:.3} s", t as f64 * 1e-6));
-            println!("replayed {inputs} inputs of {cores} cores{from}: identical ({keyframes} keyframes matched)");
+            let restarts = match restarts {
+                0 => String::new(),
+                1 => ", 1 core restart".to_owned(),
+                n => format!(", {n} core restarts"),
+            };
+            println!(
+                "replayed {inputs} inputs of {cores} cores{from}: identical ({keyframes} keyframes matched{restarts})"
+            );
             ExitCode::SUCCESS
         }
         Ok(Outcome::StateDiverged { index, t_us, node }) => {
             println!("divergence after {index} identical inputs");
             println!(
-                "  keyframe  {:.6} s (simulated): {node}'s replayed state differs from the recorded one",
+                "  keyframe  {:.6} s on the cores' clock: {node}'s replayed state differs from the recorded one",
                 t_us as f64 * 1e-6
             );
             ExitCode::from(1)
@@ -108,7 +118,7 @@ pub(crate) fn main(args: Args) -> ExitCode {
         Ok(Outcome::Diverged(d)) => {
             println!("divergence after {} identical inputs", d.index);
             println!("  core      {}", d.core);
-            println!("  time      {:.6} s (simulated)", d.t_us as f64 * 1e-6);
+            println!("  time      {:.6} s on the cores' clock", d.t_us as f64 * 1e-6);
             println!("  input     {}", d.input);
             println!("  expected  {}", d.expected);
             println!("  got       {}", d.got);
@@ -161,6 +171,8 @@ enum Outcome {
         from_us: Option<u64>,
         /// Later keyframes whose state the replayed cores matched.
         keyframes: u64,
+        /// Cores started afresh after their first start (a live actor's restarts).
+        restarts: u64,
     },
     /// Every output as recorded up to a keyframe whose state the cores did not reach.
     StateDiverged {
@@ -194,7 +206,9 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
     let topics: Vec<(usize, UgvNode)> =
         UgvNode::ALL.iter().filter_map(|&n| recording.channel(&node_topic(n)).map(|c| (c, n))).collect();
     let keyframe_ch = recording.channel(KEYFRAME_TOPIC);
+    let starts_ch = recording.channel(STARTS_TOPIC);
     let mut seen = [false; UgvNode::ALL.len()];
+    let (mut started, mut restarts) = ([false; UgvNode::ALL.len()], 0u64);
     let mut got = Vec::new();
     let mut inputs = 0u64;
     let (mut from_us, mut keyframes) = (None, 0u64);
@@ -211,6 +225,13 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
                 }
                 keyframes += 1;
             }
+            continue;
+        }
+        if Some(m.channel) == starts_ch {
+            // A live vehicle's actor started or restarted: its core starts afresh.
+            let start: CoreStart = codec::decode(&m.data).map_err(|e| format!("{STARTS_TOPIC}: {e}"))?;
+            cores.restart(start.node, setup).map_err(|e| e.to_string())?;
+            restarts += u64::from(std::mem::replace(&mut started[start.node as usize], true));
             continue;
         }
         let Some(&(_, node)) = topics.iter().find(|(c, _)| *c == m.channel) else { continue };
@@ -233,7 +254,7 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
         seen[node as usize] = true;
         inputs += 1;
     }
-    Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count(), from_us, keyframes })
+    Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count(), from_us, keyframes, restarts })
 }
 
 /// The first core whose state in `replayed` is not `recorded`'s, bit for bit (the wiring

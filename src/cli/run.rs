@@ -130,6 +130,13 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
     watchdog.abort();
     ready.abort();
     debug_assert_ne!(vehicle.tree.mode(), TreeMode::SafeState);
+    if let Some(rec) = &vehicle.recording {
+        match rec.close() {
+            Ok(Some(path)) => tracing::info!(file = %path.display(), "recording closed"),
+            Ok(None) => {}
+            Err(e) => tracing::error!(error = %e, "the recording's last file could not be finished"),
+        }
+    }
     drop(server);
     if let Some(zenoh) = &link.zenoh {
         zenoh.close().await;

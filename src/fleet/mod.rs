@@ -78,6 +78,9 @@ struct Report<'a> {
     held: std::collections::BTreeMap<String, String>,
     /// CPU seconds and peak memory of the launcher and each vehicle process tree.
     resources: std::collections::BTreeMap<String, resources::Use>,
+    /// Each vehicle's flight recordings of this run (`glide replay` replays the ground
+    /// vehicle's first).
+    recordings: std::collections::BTreeMap<String, Vec<PathBuf>>,
     machine: String,
     date: String,
 }
@@ -106,6 +109,7 @@ fn fresh_run_dir(dir: &std::path::Path) -> Result<(), FleetError> {
 pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> Result<bool, FleetError> {
     let world = World::load(&opts.world)?;
     fresh_run_dir(&opts.run_dir)?;
+    let launched = std::time::SystemTime::now();
     std::fs::create_dir_all(opts.run_dir.join("rt"))?;
     std::fs::write(opts.run_dir.join("fleet.pid"), std::process::id().to_string())?;
     // The vehicles bind these once started: ports no `bind(0)` meanwhile can be handed.
@@ -198,6 +202,10 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
         faults: chaos.faults(),
         held,
         resources: sampler.totals(),
+        recordings: plans
+            .iter()
+            .map(|p| (p.name.clone(), recordings_since(&opts.run_dir, &p.name, launched)))
+            .collect(),
         machine: machine(),
         date: date(),
     };
@@ -339,6 +347,25 @@ fn print_summary(r: &Report<'_>, kept: &[processes::Kept]) {
     for (name, u) in &r.resources {
         println!("  {name}: {:.1} CPU s, peak {:.0} MiB", u.cpu_s, u.max_rss_mib);
     }
+    for (name, files) in &r.recordings {
+        let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        println!("  {name} recorded: {}", if files.is_empty() { "nothing".to_owned() } else { files.join(", ") });
+    }
+}
+
+/// The `.mcap` files of `vehicle` in `run_dir` written since `since`, oldest first.
+fn recordings_since(run_dir: &Path, vehicle: &str, since: std::time::SystemTime) -> Vec<PathBuf> {
+    let dir = run_dir.join("recordings").join(vehicle);
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t >= since))
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .collect();
+    files.sort();
+    files
 }
 
 /// The picture of the run: the world, the three trajectories and the detections, as SVG

@@ -79,6 +79,7 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
         vec![
             format!("supervisor.runtime_dir={}", toml_str(&rt)),
             format!("link.outbox_dir={}", toml_str(&opts.run_dir.join("state").join(name))),
+            format!("recorder.dir={}", toml_str(&opts.run_dir.join("recordings").join(name))),
             format!("link.listen=[{}]", tcp(listen)),
             format!("link.connect=[{}, {}]", tcp(connect[0]), tcp(connect[1])),
             format!("shm.prefix=\"glide/fleet-{}/{name}\"", run_tag(&opts.run_dir)),

@@ -59,9 +59,14 @@ fn run_glide(args: &[&str], config: &Path, log: Option<&Path>, env: &[(&str, &Pa
         Some(path) => Stdio::from(std::fs::File::create(path).unwrap()),
         None => Stdio::null(),
     };
+    // The vehicle's state (the link's outbox, the flight recordings) under the test's own
+    // folder, not the user's.
+    let state = config.parent().unwrap_or(Path::new(".")).join("state");
     let child = Command::new(env!("CARGO_BIN_EXE_glide"))
         .args(args)
         .args(["--config", config.to_str().unwrap()])
+        .env("XDG_STATE_HOME", state)
+        .env_remove("STATE_DIRECTORY")
         .envs(env.iter().copied())
         .stdout(Stdio::null())
         .stderr(stderr)

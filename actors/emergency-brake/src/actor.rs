@@ -10,6 +10,7 @@ use glide_messages::local::ControlCommand;
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, RestartType, Severity};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::config::EmergencyBrakeConfig;
@@ -68,6 +69,8 @@ pub struct EmergencyBrakeArgs {
     pub alarms: AlarmBoard,
     /// Status counters.
     pub counters: BrakeShellCounters,
+    /// Sees every step of the node (the flight recorder).
+    pub tap: CoreTap<EmergencyBrakeMsg, EmergencyBrakeOut>,
 }
 
 /// The running incarnation's state.
@@ -86,6 +89,7 @@ impl Actor for EmergencyBrakeActor {
         _myself: ActorRef<EmergencyBrakeMsg>,
         args: EmergencyBrakeArgs,
     ) -> Result<EmergencyBrakeState, ActorProcessingErr> {
+        tap::started(&args.tap, monotonic_us());
         Ok(EmergencyBrakeState { node: EmergencyBrakeNode::new(args.config.clone(), &args.ugv), args })
     }
 
@@ -96,14 +100,17 @@ impl Actor for EmergencyBrakeActor {
         st: &mut EmergencyBrakeState,
     ) -> Result<(), ActorProcessingErr> {
         let before = st.node.counters();
-        let args = &st.args;
-        let result = st.node.handle(monotonic_us(), msg, &mut |out| match out {
-            EmergencyBrakeOut::Command(c) => (args.commands)(c),
-            EmergencyBrakeOut::Engaged(reason) => {
-                args.alarms.raise(ALARM, Severity::Warning, format!("braking: {reason}"));
+        let (now_us, node, args) = (monotonic_us(), &mut st.node, &st.args);
+        let (result, outs) = tap::step(&args.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |o| emit(o)));
+        for out in outs {
+            match out {
+                EmergencyBrakeOut::Command(c) => (args.commands)(c),
+                EmergencyBrakeOut::Engaged(reason) => {
+                    args.alarms.raise(ALARM, Severity::Warning, format!("braking: {reason}"));
+                }
+                EmergencyBrakeOut::Released(release) => args.alarms.raise(ALARM, Severity::Info, release.to_string()),
             }
-            EmergencyBrakeOut::Released(release) => args.alarms.raise(ALARM, Severity::Info, release.to_string()),
-        });
+        }
         if let Err(e) = result {
             tracing::warn!("emergency brake: {e}");
         }
@@ -119,6 +126,7 @@ pub fn child(
     ugv: UgvParams,
     commands: CommandSink,
     counters: BrakeShellCounters,
+    tap: CoreTap<EmergencyBrakeMsg, EmergencyBrakeOut>,
 ) -> ChildSpec {
     let c = counters.clone();
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
@@ -130,6 +138,7 @@ pub fn child(
                 commands: commands.clone(),
                 alarms: ctx.alarms().clone(),
                 counters: counters.clone(),
+                tap: tap.clone(),
             },
         ))
     })

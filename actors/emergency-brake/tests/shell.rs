@@ -38,6 +38,7 @@ async fn run(msgs: Vec<EmergencyBrakeMsg>) -> (Vec<ControlCommand>, AlarmBoard, 
         commands: Arc::new(move |c| sink.lock().unwrap().push(c)),
         alarms: alarms.clone(),
         counters: counters.clone(),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, EmergencyBrakeActor, args).await.expect("spawn");
     for m in msgs {

@@ -13,6 +13,7 @@ use std::sync::Arc;
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::node::MappingNode;
@@ -39,12 +40,15 @@ pub struct MappingArgs {
     pub area: Option<glide_messages::Area>,
     /// Where window updates go.
     pub sink: GridSink,
+    /// Sees every step of the node (the flight recorder).
+    pub tap: CoreTap<MappingMsg, GridUpdate>,
 }
 
 /// The actor's state.
 pub struct MappingState {
     node: MappingNode,
     sink: GridSink,
+    tap: CoreTap<MappingMsg, GridUpdate>,
     rejected: u64,
 }
 
@@ -59,7 +63,8 @@ impl Actor for MappingActor {
         args: MappingArgs,
     ) -> Result<MappingState, ActorProcessingErr> {
         let node = MappingNode::new(args.config, &args.ugv).with_area(args.area);
-        Ok(MappingState { node, sink: args.sink, rejected: 0 })
+        tap::started(&args.tap, monotonic_us());
+        Ok(MappingState { node, sink: args.sink, tap: args.tap, rejected: 0 })
     }
 
     async fn handle(
@@ -69,8 +74,11 @@ impl Actor for MappingActor {
         state: &mut MappingState,
     ) -> Result<(), ActorProcessingErr> {
         let now_us = monotonic_us();
-        let sink = &state.sink;
-        let result = state.node.handle(now_us, msg, &mut |update| sink(update));
+        let node = &mut state.node;
+        let (result, updates) = tap::step(&state.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |u| emit(u)));
+        for update in updates {
+            (state.sink)(update);
+        }
         // Bad outside input is dropped and counted, never a reason to restart the map.
         if let Err(e) = result {
             state.rejected += 1;
@@ -81,9 +89,21 @@ impl Actor for MappingActor {
 }
 
 /// The supervision child spec of the mapping actor (`"mapping"`, permanent).
-pub fn child(config: MappingConfig, ugv: UgvParams, area: Option<glide_messages::Area>, sink: GridSink) -> ChildSpec {
+pub fn child(
+    config: MappingConfig,
+    ugv: UgvParams,
+    area: Option<glide_messages::Area>,
+    sink: GridSink,
+    tap: CoreTap<MappingMsg, GridUpdate>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
-        let args = MappingArgs { config: config.clone(), ugv: ugv.clone(), area: area.clone(), sink: sink.clone() };
+        let args = MappingArgs {
+            config: config.clone(),
+            ugv: ugv.clone(),
+            area: area.clone(),
+            sink: sink.clone(),
+            tap: tap.clone(),
+        };
         Ok((MappingActor, args))
     })
 }
@@ -104,7 +124,8 @@ mod tests {
         let got: Arc<Mutex<Vec<GridUpdate>>> = Arc::default();
         let sink_got = got.clone();
         let sink: GridSink = Arc::new(move |u| sink_got.lock().unwrap().push(u));
-        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), area: None, sink };
+        let args =
+            MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), area: None, sink, tap: None };
         let (actor, handle) = Actor::spawn(None, MappingActor, args).await.unwrap();
         let meta = Meta { source: VehicleId(3), boot_epoch: 1, seq: 1, stamp_us: 0 };
         let wall = vec![Point2::new(5.0, -1.0), Point2::new(6.0, -1.0), Point2::new(6.0, 1.0), Point2::new(5.0, 1.0)];
@@ -142,7 +163,8 @@ mod tests {
         let got: Arc<Mutex<Vec<GridUpdate>>> = Arc::default();
         let sink_got = got.clone();
         let sink: GridSink = Arc::new(move |u| sink_got.lock().unwrap().push(u));
-        let args = MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), area: None, sink };
+        let args =
+            MappingArgs { config: MappingConfig::default(), ugv: UgvParams::default(), area: None, sink, tap: None };
         let (actor, handle) = Actor::spawn(None, MappingActor, args).await.unwrap();
         let square = |cx: f64| {
             vec![

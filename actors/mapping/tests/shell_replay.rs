@@ -38,6 +38,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
         ugv: ugv.clone(),
         area: None,
         sink: Arc::new(move |u| sink_outputs.lock().unwrap().push((monotonic_us(), u))),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, MappingActor, args).await.expect("spawn");
     let t0 = monotonic_us();

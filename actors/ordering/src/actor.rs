@@ -10,6 +10,7 @@ use std::sync::Arc;
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::config::OrderingConfig;
@@ -37,6 +38,8 @@ pub struct OrderingArgs {
     /// Where the shell publishes the number of matrix computations after each update:
     /// the total over every incarnation that was given this counter.
     pub recomputations: Arc<AtomicU64>,
+    /// Sees every step of the node (the flight recorder).
+    pub tap: CoreTap<OrderingMsg, OrderUpdate>,
 }
 
 /// The running incarnation's state.
@@ -46,6 +49,7 @@ pub struct OrderingState {
     recomputations: Arc<AtomicU64>,
     /// The counter's value when this incarnation started.
     recomputations_before: u64,
+    tap: CoreTap<OrderingMsg, OrderUpdate>,
 }
 
 impl Actor for OrderingActor {
@@ -59,11 +63,13 @@ impl Actor for OrderingActor {
         args: OrderingArgs,
     ) -> Result<OrderingState, ActorProcessingErr> {
         let recomputations_before = args.recomputations.load(AtomicOrdering::Relaxed);
+        tap::started(&args.tap, monotonic_us());
         Ok(OrderingState {
             node: OrderingNode::new(args.config, &args.ugv),
             sink: args.sink,
             recomputations: args.recomputations,
             recomputations_before,
+            tap: args.tap,
         })
     }
 
@@ -75,10 +81,10 @@ impl Actor for OrderingActor {
     ) -> Result<(), ActorProcessingErr> {
         let now_us = monotonic_us();
         // The node emits at most one order per input; the count is published before it.
-        let mut update = None;
-        st.node.handle(now_us, msg, &mut |u| update = Some(u));
+        let node = &mut st.node;
+        let ((), updates) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |u| emit(u)));
         st.recomputations.store(st.recomputations_before + st.node.recomputations(), AtomicOrdering::Relaxed);
-        if let Some(update) = update {
+        for update in updates {
             (st.sink)(update);
         }
         Ok(())
@@ -88,7 +94,13 @@ impl Actor for OrderingActor {
 /// The child spec: permanent. A restart forgets reached victims; the tree should resend
 /// the remaining list. `recomputations` receives the number of matrix computations after
 /// each update, counted across restarts.
-pub fn child(config: OrderingConfig, ugv: UgvParams, sink: OrderSink, recomputations: Arc<AtomicU64>) -> ChildSpec {
+pub fn child(
+    config: OrderingConfig,
+    ugv: UgvParams,
+    sink: OrderSink,
+    recomputations: Arc<AtomicU64>,
+    tap: CoreTap<OrderingMsg, OrderUpdate>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((
             OrderingActor,
@@ -97,6 +109,7 @@ pub fn child(config: OrderingConfig, ugv: UgvParams, sink: OrderSink, recomputat
                 ugv: ugv.clone(),
                 sink: sink.clone(),
                 recomputations: recomputations.clone(),
+                tap: tap.clone(),
             },
         ))
     })

@@ -25,6 +25,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
         ugv: UgvParams::default(),
         sink: Arc::new(move |o| sink_outputs.lock().unwrap().push((monotonic_us(), o))),
         recomputations: recomputations.clone(),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, OrderingActor, args).await.expect("spawn");
     let t0 = monotonic_us();

@@ -16,6 +16,7 @@ use glide_messages::local::{Plan, PlanStatus};
 use glide_runtime::config::UgvParams;
 use glide_runtime::isolation::{failure, fatal, CallFailure, ExitReport, IsolatedClient, ProcessChildArgs};
 use glide_runtime::supervisor::{ChildSpec, OsPid, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::core::{LatestInputs, PlannerCore, PlannerInput};
@@ -62,6 +63,8 @@ pub struct PlannerArgs {
     pub os_pid: Option<OsPid>,
     /// The latest inputs, kept across incarnations.
     pub latest: Arc<Mutex<LatestInputs>>,
+    /// Sees every step of the core (the flight recorder).
+    pub tap: CoreTap<PlannerInput, Plan>,
 }
 
 enum Engine {
@@ -76,6 +79,7 @@ pub struct PlannerState {
     latest: Arc<Mutex<LatestInputs>>,
     /// The status of this incarnation's last plan (a change is logged).
     last_status: Option<PlanStatus>,
+    tap: CoreTap<PlannerInput, Plan>,
 }
 
 impl PlannerState {
@@ -88,6 +92,7 @@ impl PlannerState {
     async fn take(&mut self, input: PlannerInput) -> Result<(), ActorProcessingErr> {
         let seq = self.latest().take_seq();
         let stamp_us = glide_runtime::clock::monotonic_us();
+        let seen = self.tap.as_ref().map(|_| input.clone());
         let plan = match &mut self.engine {
             Engine::Local(core) => core.on(input, seq, stamp_us),
             Engine::Isolated(client) => match client.call(&encode_request(&input, seq, stamp_us)).await {
@@ -99,6 +104,9 @@ impl PlannerState {
                 Err(e) => return Err(failure(client, &fatal(&e).unwrap_or_else(|| e.to_string()))),
             },
         };
+        if let (Some(tap), Some(input)) = (&self.tap, seen) {
+            tap.step(stamp_us, input, plan.as_slice());
+        }
         if let Some(plan) = plan {
             if self.last_status != Some(plan.status) {
                 self.last_status = Some(plan.status);
@@ -129,7 +137,8 @@ impl Actor for PlannerActor {
                 Engine::Isolated(Box::new(IsolatedClient::start(child, args.os_pid, on_exit).await?))
             }
         };
-        let mut state = PlannerState { engine, sink: args.sink, latest: args.latest, last_status: None };
+        tap::started(&args.tap, glide_runtime::clock::monotonic_us());
+        let mut state = PlannerState { engine, sink: args.sink, latest: args.latest, last_status: None, tap: args.tap };
         let replay = state.latest().replay();
         for input in replay {
             state.take(input).await?;
@@ -171,7 +180,13 @@ impl Actor for PlannerActor {
 
 /// The supervision child spec of the planner actor (`"planner"`, permanent), its core in
 /// this process, or in a child process started as `isolation` says (kind `process`).
-pub fn child(config: PlannerConfig, ugv: UgvParams, sink: PlanSink, isolation: Option<ProcessChildArgs>) -> ChildSpec {
+pub fn child(
+    config: PlannerConfig,
+    ugv: UgvParams,
+    sink: PlanSink,
+    isolation: Option<ProcessChildArgs>,
+    tap: CoreTap<PlannerInput, Plan>,
+) -> ChildSpec {
     let latest = Arc::new(Mutex::new(LatestInputs::default()));
     let process = isolation.is_some();
     let spec = ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
@@ -184,6 +199,7 @@ pub fn child(config: PlannerConfig, ugv: UgvParams, sink: PlanSink, isolation: O
                 isolation: isolation.clone(),
                 os_pid: Some(ctx.os_pid()),
                 latest: latest.clone(),
+                tap: tap.clone(),
             },
         ))
     });
@@ -218,6 +234,7 @@ mod tests {
             isolation: None,
             os_pid: None,
             latest: Arc::default(),
+            tap: None,
         };
         let (actor, handle) = Actor::spawn(None, PlannerActor, args).await.unwrap();
         let mut mapper = Mapper::new(MappingConfig::default(), &UgvParams::default());

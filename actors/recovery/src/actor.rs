@@ -9,6 +9,7 @@ use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 use std::sync::Arc;
 
@@ -41,6 +42,8 @@ pub struct RecoveryArgs {
     pub boot_epoch: u64,
     /// Where the local recovery goes.
     pub sink: RecoverySink,
+    /// Sees every step of the node (the flight recorder).
+    pub tap: CoreTap<RecoveryMsg, RecoveryOut>,
 }
 
 /// The running incarnation's state.
@@ -48,6 +51,7 @@ pub struct RecoveryState {
     node: RecoveryNode,
     link: SharedLink,
     sink: RecoverySink,
+    tap: CoreTap<RecoveryMsg, RecoveryOut>,
 }
 
 impl Actor for RecoveryActor {
@@ -61,7 +65,8 @@ impl Actor for RecoveryActor {
         args: RecoveryArgs,
     ) -> Result<RecoveryState, ActorProcessingErr> {
         let node = RecoveryNode::new(args.config, &args.ugv, args.link.vehicle(), args.boot_epoch);
-        Ok(RecoveryState { node, link: args.link, sink: args.sink })
+        tap::started(&args.tap, monotonic_us());
+        Ok(RecoveryState { node, link: args.link, sink: args.sink, tap: args.tap })
     }
 
     async fn handle(
@@ -70,15 +75,18 @@ impl Actor for RecoveryActor {
         msg: RecoveryMsg,
         st: &mut RecoveryState,
     ) -> Result<(), ActorProcessingErr> {
-        let (link, sink) = (&st.link, &st.sink);
-        st.node.handle(monotonic_us(), msg, &mut |out| match out {
-            RecoveryOut::Request(request) => {
-                if let Err(e) = link.send(request) {
-                    tracing::warn!("recovery request not sent: {e}");
+        let (now_us, node) = (monotonic_us(), &mut st.node);
+        let ((), outs) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |o| emit(o)));
+        for out in outs {
+            match out {
+                RecoveryOut::Request(request) => {
+                    if let Err(e) = st.link.send(request) {
+                        tracing::warn!("recovery request not sent: {e}");
+                    }
                 }
+                RecoveryOut::Step { answered, step } => (st.sink)(answered, step),
             }
-            RecoveryOut::Step { answered, step } => sink(answered, step),
-        });
+        }
         Ok(())
     }
 }
@@ -91,6 +99,7 @@ pub fn child(
     link: SharedLink,
     boot_epoch: u64,
     sink: RecoverySink,
+    tap: CoreTap<RecoveryMsg, RecoveryOut>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((
@@ -101,6 +110,7 @@ pub fn child(
                 link: link.clone(),
                 boot_epoch,
                 sink: sink.clone(),
+                tap: tap.clone(),
             },
         ))
     })

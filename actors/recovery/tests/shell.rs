@@ -29,6 +29,7 @@ async fn a_stuck_vehicle_asks_the_fleet_once_and_replans() {
         link: ugv_link,
         boot_epoch: 5,
         sink: Arc::new(move |c, s| sink_steps.lock().unwrap().push((c, s))),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, RecoveryActor, args).await.expect("spawn");
     actor.cast(RecoveryMsg::Pose(Pose2::new(3.0, 4.0, 0.0))).unwrap();

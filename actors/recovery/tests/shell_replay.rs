@@ -33,6 +33,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
         sink: Arc::new(move |answered, step| {
             sink_outputs.lock().unwrap().push((monotonic_us(), RecoveryOut::Step { answered, step }))
         }),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, RecoveryActor, args).await.expect("spawn");
     let t0 = monotonic_us();

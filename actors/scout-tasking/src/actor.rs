@@ -2,10 +2,11 @@
 //! [`ScoutTaskingNode::period_us`], every message goes to the node at the vehicle's
 //! monotonic time, and each task it emits goes over the `Link`.
 
-use glide_messages::VehicleId;
+use glide_messages::{VehicleId, WireMessage};
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::config::ScoutTaskingConfig;
@@ -30,6 +31,8 @@ pub struct ScoutTaskingArgs {
     pub scout: VehicleId,
     /// This process's boot epoch (for message identity).
     pub boot_epoch: u64,
+    /// Sees every step of the node (the flight recorder).
+    pub tap: CoreTap<ScoutTaskingMsg, WireMessage>,
 }
 
 /// The running incarnation's state.
@@ -37,6 +40,7 @@ pub struct ScoutTaskingState {
     node: ScoutTaskingNode,
     link: SharedLink,
     timer: ractor::concurrency::JoinHandle<()>,
+    tap: CoreTap<ScoutTaskingMsg, WireMessage>,
 }
 
 impl Actor for ScoutTaskingActor {
@@ -51,7 +55,8 @@ impl Actor for ScoutTaskingActor {
     ) -> Result<ScoutTaskingState, ActorProcessingErr> {
         let node = ScoutTaskingNode::new(args.config, args.link.vehicle(), args.boot_epoch, args.scout);
         let timer = myself.send_interval(std::time::Duration::from_micros(node.period_us()), || ScoutTaskingMsg::Tick);
-        Ok(ScoutTaskingState { node, link: args.link, timer })
+        tap::started(&args.tap, monotonic_us());
+        Ok(ScoutTaskingState { node, link: args.link, timer, tap: args.tap })
     }
 
     async fn post_stop(
@@ -69,20 +74,28 @@ impl Actor for ScoutTaskingActor {
         msg: ScoutTaskingMsg,
         st: &mut ScoutTaskingState,
     ) -> Result<(), ActorProcessingErr> {
-        let link = &st.link;
-        st.node.handle(monotonic_us(), msg, &mut |task| {
+        let (now_us, node) = (monotonic_us(), &mut st.node);
+        let ((), tasks) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |t| emit(t)));
+        for task in tasks {
             // A full outbox is the link's trouble; the next task supersedes this one.
-            if let Err(e) = link.send(task) {
+            if let Err(e) = st.link.send(task) {
                 tracing::warn!("scout task not sent: {e}");
             }
-        });
+        }
         Ok(())
     }
 }
 
 /// The child spec: permanent (a restart loses only the latest inputs, resent by peers).
-pub fn child(config: ScoutTaskingConfig, link: SharedLink, scout: VehicleId, boot_epoch: u64) -> ChildSpec {
+pub fn child(
+    config: ScoutTaskingConfig,
+    link: SharedLink,
+    scout: VehicleId,
+    boot_epoch: u64,
+    tap: CoreTap<ScoutTaskingMsg, WireMessage>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
-        Ok((ScoutTaskingActor, ScoutTaskingArgs { config: config.clone(), link: link.clone(), scout, boot_epoch }))
+        let args = ScoutTaskingArgs { config: config.clone(), link: link.clone(), scout, boot_epoch, tap: tap.clone() };
+        Ok((ScoutTaskingActor, args))
     })
 }

@@ -21,7 +21,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
     let link = Arc::new(hub.endpoint(VehicleId(1)));
     let scout = hub.endpoint(VehicleId(3));
     let mut tasks = scout.subscribe();
-    let args = ScoutTaskingArgs { config: config.clone(), link, scout: VehicleId(3), boot_epoch: 4 };
+    let args = ScoutTaskingArgs { config: config.clone(), link, scout: VehicleId(3), boot_epoch: 4, tap: None };
     let (actor, handle) = Actor::spawn(None, ScoutTaskingActor, args).await.expect("spawn");
     let t0 = monotonic_us();
     let plan = Plan {

@@ -10,6 +10,7 @@ use glide_messages::local::ControlCommand;
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::UgvParams;
 use glide_runtime::supervisor::{ChildSpec, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use crate::config::TrackingConfig;
@@ -40,6 +41,8 @@ pub struct TrackingArgs {
     pub commands: CommandSink,
     /// Where arrivals go.
     pub arrivals: ArrivalSink,
+    /// Sees every step of the node (the flight recorder).
+    pub tap: CoreTap<TrackingMsg, TrackingOut>,
 }
 
 /// The running incarnation's state.
@@ -48,6 +51,7 @@ pub struct TrackingState {
     commands: CommandSink,
     arrivals: ArrivalSink,
     timer: ractor::concurrency::JoinHandle<()>,
+    tap: CoreTap<TrackingMsg, TrackingOut>,
 }
 
 impl Actor for TrackingActor {
@@ -62,7 +66,8 @@ impl Actor for TrackingActor {
     ) -> Result<TrackingState, ActorProcessingErr> {
         let node = TrackingNode::new(args.config, &args.ugv);
         let timer = myself.send_interval(Duration::from_micros(node.period_us()), || TrackingMsg::Tick);
-        Ok(TrackingState { node, commands: args.commands, arrivals: args.arrivals, timer })
+        tap::started(&args.tap, monotonic_us());
+        Ok(TrackingState { node, commands: args.commands, arrivals: args.arrivals, timer, tap: args.tap })
     }
 
     async fn post_stop(
@@ -80,18 +85,27 @@ impl Actor for TrackingActor {
         msg: TrackingMsg,
         st: &mut TrackingState,
     ) -> Result<(), ActorProcessingErr> {
-        let (commands, arrivals) = (&st.commands, &st.arrivals);
-        st.node.handle(monotonic_us(), msg, &mut |out| match out {
-            TrackingOut::Command(c) => commands(c),
-            TrackingOut::Arrival(a) => arrivals(a),
-        });
+        let (now_us, node) = (monotonic_us(), &mut st.node);
+        let ((), outs) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |o| emit(o)));
+        for out in outs {
+            match out {
+                TrackingOut::Command(c) => (st.commands)(c),
+                TrackingOut::Arrival(a) => (st.arrivals)(a),
+            }
+        }
         Ok(())
     }
 }
 
 /// The child spec: permanent. A new incarnation starts at rest with straight road wheels
 /// and steers from there within the rate limits.
-pub fn child(config: TrackingConfig, ugv: UgvParams, commands: CommandSink, arrivals: ArrivalSink) -> ChildSpec {
+pub fn child(
+    config: TrackingConfig,
+    ugv: UgvParams,
+    commands: CommandSink,
+    arrivals: ArrivalSink,
+    tap: CoreTap<TrackingMsg, TrackingOut>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((
             TrackingActor,
@@ -100,6 +114,7 @@ pub fn child(config: TrackingConfig, ugv: UgvParams, commands: CommandSink, arri
                 ugv: ugv.clone(),
                 commands: commands.clone(),
                 arrivals: arrivals.clone(),
+                tap: tap.clone(),
             },
         ))
     })

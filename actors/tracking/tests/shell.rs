@@ -26,6 +26,7 @@ async fn commands_flow_and_an_arrival_is_reported() {
         arrivals: Arc::new(move |a| {
             let _ = arr_tx.lock().unwrap().send(a);
         }),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, TrackingActor, args).await.expect("spawn");
     let deadline = Duration::from_secs(10);

@@ -25,6 +25,7 @@ async fn the_live_shell_reproduces_its_node_bit_for_bit() {
         ugv: ugv.clone(),
         commands: Arc::new(move |c| commands.lock().unwrap().push((monotonic_us(), TrackingOut::Command(c)))),
         arrivals: Arc::new(move |a| arrivals.lock().unwrap().push((monotonic_us(), TrackingOut::Arrival(a)))),
+        tap: None,
     };
     let (actor, handle) = Actor::spawn(None, TrackingActor, args).await.expect("spawn");
     let t0 = monotonic_us();

@@ -19,7 +19,7 @@ use crate::lockstep::Flow;
 use crate::Edge;
 
 /// The UGV's nodes, in rank order (the lock-step executor's canonical order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize)]
 pub enum UgvNode {
     /// The mapping core.
     Mapping,

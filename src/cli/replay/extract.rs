@@ -15,7 +15,8 @@ use glide_recorder::read::Recording;
 use glide_recorder::{codec, metadata, ChannelSpec, FileMetadata, Recorder, RecorderConfig};
 use glide_sim::record::Keyframe;
 
-use crate::cli::sim::mcap::{KEYFRAME_TOPIC, SETUP_TOPIC, SIM_EPOCH_UTC_NS};
+use crate::recording::ugv::{KEYFRAME_TOPIC, SETUP_TOPIC};
+use crate::recording::writer::SIM_EPOCH_UTC_NS;
 
 /// A span of mission time, seconds of simulated time from the mission's start.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,0 +1,377 @@
+//! A live vehicle's flight recorder (`[recorder]` of the vehicle file, on by default).
+//!
+//! [`LiveRecording::open`] starts a rotating [`Recorder`] behind its bounded queue and
+//! writer thread, before the tree starts. On the UGV every actor shell shows it each step of
+//! its core ([`LiveRecording::tap`]: the time the shell read, the input, the outputs), the
+//! wiring shows it what reaches the sinks and what the sources inject, and each shell says
+//! when its core starts afresh — the channels `glide sim --mcap` writes, so `glide replay`
+//! replays a live vehicle's first file through the cores too. Every role records its
+//! pose, transform and GNSS fix, and the supervisor's events as log lines ([`child`]).
+//! Log times are UTC: the vehicle's monotonic clock placed on its system clock at the start.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Duration;
+
+use glide_heartbeat::StateBoard;
+use glide_messages::Pose2;
+use glide_recorder::foxglove as fg;
+use glide_recorder::metadata::CLOCK;
+use glide_recorder::{Alarm, FileMetadata, RecordError, Recorder, RecorderQueue, RecorderThread};
+use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
+use glide_runtime::clock::monotonic_us;
+use glide_runtime::config::Role;
+use glide_runtime::supervisor::{AlarmBoard, ChildSpec, PanelBoard, RestartType, Severity, TreeEvent};
+use glide_runtime::tap::{CoreTap, StepTap};
+use glide_sim::record::FlowSetup;
+use ractor::{Actor, ActorProcessingErr, ActorRef};
+
+use super::ugv::{self, UgvRecording};
+use super::views::VehicleViews;
+use super::writer::{LogClock, Writer};
+use crate::config::VehicleConfig;
+
+/// The recorder's name in its vehicle's tree.
+pub(crate) const CHILD_NAME: &str = "recorder";
+
+/// What a role records onto.
+enum Kind {
+    /// The UGV: its core inputs and views.
+    Ugv(Box<Mutex<UgvRecording<RecorderQueue>>>),
+    /// A UAV: the common views.
+    Uav(Mutex<(Writer<RecorderQueue>, VehicleViews)>),
+}
+
+/// A live vehicle's recording (see the module docs); shared by the taps and the child.
+pub(crate) struct LiveRecording {
+    kind: Kind,
+    queue: RecorderQueue,
+    thread: Mutex<Option<RecorderThread>>,
+    dir: PathBuf,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl LiveRecording {
+    /// Start recording `cfg`'s vehicle into `cfg.recorder.dir`; the UGV's recording starts
+    /// with its flow's `setup`. `None` when the vehicle does not record.
+    pub(crate) fn open(cfg: &VehicleConfig, setup: Option<&FlowSetup>) -> Result<Option<Arc<Self>>, RecordError> {
+        if !cfg.recorder.enabled {
+            return Ok(None);
+        }
+        let role = cfg.role();
+        let clock = LogClock::vehicle();
+        let (zero_utc_ns, zero_us) = clock.epoch();
+        let mut config_text = cfg.source.as_ref().and_then(|p| std::fs::read_to_string(p).ok()).unwrap_or_default();
+        for setting in &cfg.overrides {
+            config_text.push_str(&format!("\n# --set {setting}"));
+        }
+        let d = &cfg.fleet.datum;
+        let datum = (d.latitude_deg, d.longitude_deg, d.altitude_m);
+        let metadata = FileMetadata::new()
+            .vehicle(&cfg.vehicle.name, role.as_str(), &config_text)
+            .datum(datum.0, datum.1, datum.2);
+        let metadata = metadata.record(
+            CLOCK,
+            [
+                ("clock", "utc".to_owned()),
+                ("epoch_utc_ns", zero_utc_ns.to_string()),
+                ("epoch_monotonic_us", zero_us.to_string()),
+            ],
+        );
+        let mut rec = Recorder::rotating(cfg.recorder.clone(), &cfg.vehicle.name, metadata)?;
+        let ugv_channels = (role == Role::Ugv).then(|| ugv::register(&mut rec, datum));
+        let uav_views = (role != Role::Ugv).then(|| VehicleViews::register(&mut rec, role.as_str(), datum));
+        let (queue, thread) = RecorderQueue::spawn(rec, move || clock.ns(monotonic_us()))?;
+        let w = Writer::new(queue.clone(), clock);
+        let kind = match (ugv_channels, uav_views) {
+            (Some(channels), _) => {
+                let mut r = UgvRecording::new(w, channels);
+                if let Some(setup) = setup {
+                    r.setup(monotonic_us(), setup);
+                }
+                Kind::Ugv(Box::new(Mutex::new(r)))
+            }
+            (None, Some(views)) => Kind::Uav(Mutex::new((w, views))),
+            (None, None) => unreachable!("every role has its views"),
+        };
+        let dir = cfg.recorder.dir.clone();
+        tracing::info!(dir = %dir.display(), "recording the mission");
+        Ok(Some(Arc::new(Self { kind, queue, thread: Mutex::new(Some(thread)), dir })))
+    }
+
+    fn ugv(&self) -> Option<MutexGuard<'_, UgvRecording<RecorderQueue>>> {
+        match &self.kind {
+            Kind::Ugv(r) => Some(lock(r)),
+            Kind::Uav(_) => None,
+        }
+    }
+
+    /// The tap of the UGV's `node`, whose shell takes inputs `I` (carried as `input(I)`) and
+    /// emits `O` (recorded as `output(&O)`, or left out as the lock-step flow leaves it out).
+    pub(crate) fn tap<I: Send + 'static, O: 'static>(
+        self: &Arc<Self>,
+        node: UgvNode,
+        input: fn(I) -> Delivery,
+        output: fn(&O) -> Option<UgvOutput>,
+    ) -> CoreTap<I, O> {
+        let tap: Arc<dyn StepTap<I, O>> = Arc::new(NodeTap { rec: self.clone(), node, input, output });
+        matches!(self.kind, Kind::Ugv(_)).then_some(tap)
+    }
+
+    /// `delivery` reached a sink of the UGV's wiring at `t_us`.
+    pub(crate) fn sink(&self, t_us: u64, delivery: &Delivery) {
+        if let Some(mut r) = self.ugv() {
+            r.step(t_us, UgvNode::of(delivery), delivery, &[]);
+        }
+    }
+
+    /// A source outside the UGV's flow injected `out` at `t_us`.
+    pub(crate) fn source(&self, t_us: u64, out: &UgvOutput) {
+        if let Some(mut r) = self.ugv() {
+            r.source(t_us, out);
+        }
+    }
+
+    /// A log line from `name`, now.
+    pub(crate) fn log(&self, level: fg::LogLevel, name: &str, message: String) {
+        let now = monotonic_us();
+        match &self.kind {
+            Kind::Ugv(r) => lock(r).log(now, level, name, message),
+            Kind::Uav(r) => {
+                let (w, views) = &mut *lock(r);
+                views.log(w, now, level, name, message);
+            }
+        }
+    }
+
+    /// A UAV stands at `pose`, `altitude_m` up, now (the UGV's pose comes from its source).
+    fn uav_pose(&self, pose: Pose2, altitude_m: f64) {
+        if let Kind::Uav(r) = &self.kind {
+            let (w, views) = &mut *lock(r);
+            views.pose(w, monotonic_us(), pose, altitude_m);
+        }
+    }
+
+    /// Write what is queued and finish the current file; its path, if one was open. Later
+    /// records are refused.
+    pub(crate) fn close(&self) -> Result<Option<PathBuf>, RecordError> {
+        match lock(&self.thread).take() {
+            Some(thread) => thread.close(),
+            None => Ok(None),
+        }
+    }
+
+    /// The first encoding error since the last call, if any.
+    fn take_error(&self) -> Option<String> {
+        match &self.kind {
+            Kind::Ugv(r) => lock(r).w.take_error(),
+            Kind::Uav(r) => lock(r).0.take_error(),
+        }
+    }
+}
+
+/// One UGV node's tap (see [`LiveRecording::tap`]).
+struct NodeTap<I, O> {
+    rec: Arc<LiveRecording>,
+    node: UgvNode,
+    input: fn(I) -> Delivery,
+    output: fn(&O) -> Option<UgvOutput>,
+}
+
+impl<I: Send, O> StepTap<I, O> for NodeTap<I, O> {
+    fn started(&self, now_us: u64) {
+        if let Some(mut r) = self.rec.ugv() {
+            r.start(now_us, self.node);
+        }
+    }
+
+    fn step(&self, now_us: u64, input: I, outputs: &[O]) {
+        let input = (self.input)(input);
+        let outputs: Vec<UgvOutput> = outputs.iter().filter_map(self.output).collect();
+        if let Some(mut r) = self.rec.ugv() {
+            r.step(now_us, self.node, &input, &outputs);
+        }
+    }
+}
+
+/// The panel the recorder publishes in `glide status`.
+#[derive(Debug, serde::Serialize)]
+struct RecorderPanel {
+    dir: String,
+    messages: u64,
+    message_bytes: u64,
+    files_finished: u64,
+    files_removed: u64,
+    views_dropped: u64,
+    core_inputs_lost: u64,
+}
+
+/// The alarm keys the recorder raises.
+const QUOTA_ALARM: &str = "recorder/quota";
+const LOST_ALARM: &str = "recorder/core-inputs-lost";
+const WRITE_ALARM: &str = "recorder/write";
+
+/// How often the recorder child looks at the recorder's health and a UAV's pose.
+const TICK: Duration = Duration::from_millis(100);
+
+/// The recorder child: the supervisor's events as log lines, the recorder's health as the
+/// `recorder` panel and its alarms, a UAV's pose from the state board. It runs through the
+/// safe state (a hold is what a recording must show).
+pub(crate) fn child(rec: Arc<LiveRecording>, board: StateBoard) -> ChildSpec {
+    ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
+        let args = RecorderArgs {
+            rec: rec.clone(),
+            board: board.clone(),
+            events: ctx.tree().subscribe(),
+            alarms: ctx.alarms().clone(),
+            panels: ctx.panels().clone(),
+        };
+        Ok((RecorderActor, args))
+    })
+    .runs_through_safe_state()
+}
+
+/// The recorder child's actor.
+pub(crate) struct RecorderActor;
+
+/// What each incarnation starts with.
+pub(crate) struct RecorderArgs {
+    rec: Arc<LiveRecording>,
+    board: StateBoard,
+    events: tokio::sync::broadcast::Receiver<TreeEvent>,
+    alarms: AlarmBoard,
+    panels: PanelBoard,
+}
+
+/// The running incarnation.
+pub(crate) struct RecorderState {
+    rec: Arc<LiveRecording>,
+    board: StateBoard,
+    alarms: AlarmBoard,
+    panels: PanelBoard,
+    ticks: u64,
+    timer: ractor::concurrency::JoinHandle<()>,
+    events: tokio::task::JoinHandle<()>,
+}
+
+/// The recorder child's messages.
+#[derive(Debug)]
+pub(crate) enum RecorderMsg {
+    /// Look at the pose, and at the recorder's health every tenth tick.
+    Tick,
+}
+
+impl Actor for RecorderActor {
+    type Msg = RecorderMsg;
+    type State = RecorderState;
+    type Arguments = RecorderArgs;
+
+    async fn pre_start(
+        &self,
+        myself: ActorRef<RecorderMsg>,
+        args: RecorderArgs,
+    ) -> Result<RecorderState, ActorProcessingErr> {
+        let RecorderArgs { rec, board, mut events, alarms, panels } = args;
+        let timer = myself.send_interval(TICK, || RecorderMsg::Tick);
+        let log = rec.clone();
+        let events = tokio::spawn(async move {
+            use tokio::sync::broadcast::error::RecvError;
+            loop {
+                match events.recv().await {
+                    Ok(event) => {
+                        let (level, line) = describe(&event);
+                        log.log(level, "supervisor", line);
+                    }
+                    Err(RecvError::Lagged(n)) => {
+                        log.log(fg::LogLevel::Warning, "supervisor", format!("{n} supervisor events not recorded"));
+                    }
+                    Err(RecvError::Closed) => break,
+                }
+            }
+        });
+        Ok(RecorderState { rec, board, alarms, panels, ticks: 0, timer, events })
+    }
+
+    async fn post_stop(
+        &self,
+        _myself: ActorRef<RecorderMsg>,
+        st: &mut RecorderState,
+    ) -> Result<(), ActorProcessingErr> {
+        st.timer.abort();
+        st.events.abort();
+        Ok(())
+    }
+
+    async fn handle(
+        &self,
+        _myself: ActorRef<RecorderMsg>,
+        RecorderMsg::Tick: RecorderMsg,
+        st: &mut RecorderState,
+    ) -> Result<(), ActorProcessingErr> {
+        let s = st.board.get();
+        st.rec.uav_pose(s.pose, f64::from(s.altitude_m));
+        if st.ticks.is_multiple_of(10) {
+            report_health(st);
+        }
+        st.ticks += 1;
+        Ok(())
+    }
+}
+
+/// The recorder's health as the `recorder` panel and its alarms.
+fn report_health(st: &RecorderState) {
+    let (alarms, stats) = st.rec.queue.health();
+    let panel = RecorderPanel {
+        dir: st.rec.dir.display().to_string(),
+        messages: stats.messages,
+        message_bytes: stats.message_bytes,
+        files_finished: stats.files_finished,
+        files_removed: stats.files_removed,
+        views_dropped: stats.views_dropped,
+        core_inputs_lost: stats.core_inputs_lost,
+    };
+    st.panels.publish(CHILD_NAME, &panel);
+    let mut quota = false;
+    for alarm in alarms {
+        match alarm {
+            Alarm::QuotaExceeded { used_bytes, quota_bytes } => {
+                quota = true;
+                let text = format!(
+                    "recordings take {used_bytes} bytes of a {quota_bytes}-byte quota even with older files removed: \
+                     views are not recorded, core inputs are"
+                );
+                st.alarms.raise(QUOTA_ALARM, Severity::Warning, text);
+            }
+            Alarm::CoreInputsLost { lost } => {
+                let text =
+                    format!("{lost} core inputs lost (the recorder's queue overflowed): the file is not replayable");
+                st.alarms.raise(LOST_ALARM, Severity::Warning, text);
+            }
+            Alarm::WriteFailed(why) => st.alarms.raise(WRITE_ALARM, Severity::Warning, why),
+        }
+    }
+    if !quota {
+        st.alarms.clear(QUOTA_ALARM);
+    }
+    if let Some(e) = st.rec.take_error() {
+        st.alarms.raise(WRITE_ALARM, Severity::Warning, e);
+    }
+}
+
+/// A supervisor event as a log line.
+fn describe(event: &TreeEvent) -> (fg::LogLevel, String) {
+    use fg::LogLevel::{Error, Info, Warning};
+    match event {
+        TreeEvent::Started { path, incarnation } => (Info, format!("{path} started (incarnation {incarnation})")),
+        TreeEvent::Failed { path, cause, restarts } => {
+            (Error, format!("{path} failed after {restarts} restarts: {cause}"))
+        }
+        TreeEvent::Stopped { path } => (Info, format!("{path} stopped")),
+        TreeEvent::Escalated { supervisor, cause } => (Error, format!("{supervisor} escalated: {cause}")),
+        TreeEvent::SafeStateEngaged { hook } => (Warning, format!("safe state engaged: {hook}")),
+        TreeEvent::SafeStateReleased => (Warning, "safe state released by the operator; the tree restarts".to_owned()),
+    }
+}
