@@ -134,7 +134,15 @@ pub(crate) fn build(
             ugv = Some((parts.peers, parts.progress));
         }
         Role::UavSearch | Role::UavScout => {
-            let mut parts = crate::uav::children(cfg, link.clone(), hardware, board.clone(), &readiness, boot_epoch)?;
+            let mut parts = crate::uav::children(
+                cfg,
+                link.clone(),
+                hardware,
+                board.clone(),
+                &readiness,
+                boot_epoch,
+                recording.clone(),
+            )?;
             children.append(&mut parts.children);
             hooks.push(parts.hold.clone());
             uav = Some(parts);

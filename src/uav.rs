@@ -32,6 +32,7 @@ use std::time::Duration;
 const STATE_PERIOD: Duration = Duration::from_millis(100);
 
 use crate::config::VehicleConfig;
+use crate::recording::live::LiveRecording;
 use glide_runtime::supervisor::Peer;
 
 /// The UAV's vehicle-state child (`uav-*/state`).
@@ -91,6 +92,7 @@ pub(crate) fn children(
     board: StateBoard,
     readiness: &Readiness,
     boot_epoch: u64,
+    recording: Option<Arc<LiveRecording>>,
 ) -> Result<UavParts, UavError> {
     let vehicle = link.vehicle();
     let handle = AutopilotHandle::new(cfg.autopilot.clone(), &cfg.fleet.datum)?;
@@ -140,7 +142,7 @@ pub(crate) fn children(
             seq: Arc::new(std::sync::atomic::AtomicU64::new(0)),
             counters: Default::default(),
         }));
-        children.push(detection_child(cfg, readiness, geolocation.clone())?);
+        children.push(detection_child(cfg, readiness, geolocation.clone(), recording)?);
     }
     Ok(UavParts { children, hold, autopilot, geolocation })
 }
@@ -208,12 +210,16 @@ fn detection_child(
     cfg: &VehicleConfig,
     readiness: &Readiness,
     geolocation: Peer<GeolocationMsg>,
+    recording: Option<Arc<LiveRecording>>,
 ) -> Result<ChildSpec, crate::isolation::IsolationError> {
     let name = glide_detection::host::CHILD_NAME;
     let process = crate::isolation::process_args(cfg, name)?.expect("the detector always runs in its own process");
     let labelled = Arc::new(std::sync::atomic::AtomicU64::new(0));
     let count = labelled.clone();
     let sink: DetectionSink = Arc::new(move |f: &glide_detection::FrameDetections| {
+        if let Some(rec) = &recording {
+            rec.detections(f);
+        }
         let boxes: Vec<_> = f.detections.iter().filter_map(geo_box).collect();
         count.fetch_add(boxes.len() as u64, std::sync::atomic::Ordering::Relaxed);
         geolocation.send(GeolocationMsg::Frame(GeoInput {

@@ -113,8 +113,8 @@ fn the_fleet_finds_both_victims_and_drives_to_each_without_touching_an_obstacle(
     assert_recorded(&s);
 }
 
-/// Each vehicle recorded the mission: its pose and its supervisor's events, on one UTC
-/// timeline with the others; the ground vehicle's recording replays through its cores to
+/// Each vehicle recorded the mission: its pose and its supervisor's events, a UAV its camera
+/// (the searcher its detections over it), on one UTC timeline with the others; the ground vehicle's recording replays through its cores to
 /// the outputs they gave live.
 fn assert_recorded(s: &Value) {
     let mut spans = Vec::new();
@@ -127,7 +127,14 @@ fn assert_recorded(s: &Value) {
         assert_eq!(r.metadata("glide.vehicle").unwrap()["name"], name);
         assert_eq!(r.metadata("glide.clock").unwrap()["clock"], "utc");
         assert!(r.metadata("glide.datum").is_some());
-        for view in ["pose", "fix", "log"] {
+        let mut views = vec!["pose", "fix", "log"];
+        if name != "ugv" {
+            views.push("camera");
+        }
+        if name == "uav-search" {
+            views.push("detections");
+        }
+        for view in views {
             assert!(r.messages_of(&format!("/{role}/{view}")).count() > 0, "{name} recorded /{role}/{view}");
         }
         let times: Vec<u64> = r.messages.iter().map(|m| m.log_time_ns).collect();

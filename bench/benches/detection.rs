@@ -23,7 +23,11 @@
 //! way); and, in turn for `ROUNDS` rounds, our three stages over the same 8 frames in a
 //! plain loop and `bench/python/detect_baseline.py` (OpenCV + NumPy pre/post-processing,
 //! the onnxruntime package for inference, one intra-op thread) on the same frames, written
-//! to a temp file. Ratios against Python are the median of the rounds' ratios. Targets are
+//! to a temp file. Ratios against Python are the median of the rounds' ratios. Last, on the
+//! 320 model at the judged settings, the detection path (capture → the detections handed to
+//! the link, p99) with a UAV's flight recorder beside it and without, interleaved (on, off,
+//! on, off): the recorder's own subscriber takes the newest frame twice a second and records
+//! it as a 640 px JPEG, and the link records each frame's detections as annotations. Targets are
 //! reported as booleans, never asserted. Method: `bench/README.md`, section `detection`.
 
 use std::collections::BTreeMap;
@@ -37,6 +41,9 @@ use glide_bench::{print_summary, round3, Samples};
 use glide_detection::protocol::{decode, encode};
 use glide_detection::{DetectionConfig, Detector, FrameDetections, FrameRef, Label, StageTimes};
 use glide_messages::shm::{ImageHeader, PixelFormat};
+use glide_recorder::camera::{annotations, camera_view, ViewBox};
+use glide_recorder::foxglove::{self as fg, WellKnown};
+use glide_recorder::{ChannelId, FileMetadata, Recorder, RecorderConfig, RecorderQueue, RecorderThread};
 use glide_runtime::shm::{ImagePublisher, ImageSample, ImageSubscriber, ShmConfig, ShmNode, ShmReceiveError};
 use serde_json::{json, Value};
 
@@ -67,6 +74,12 @@ const LINK_CAPACITY: usize = 8;
 const RECEIVE_WAIT: Duration = Duration::from_millis(100);
 /// ONNX Runtime intra-op threads (the other core runs the camera and the link).
 const THREADS: u32 = 1;
+/// The recorder's camera views per second (a UAV's `[recorder] camera_hz`) and width.
+const RECORDER_CAMERA_HZ: f64 = 2.0;
+const RECORDER_CAMERA_WIDTH: u32 = 640;
+/// The recorder may move the detection path's p99 by at most the larger of these.
+const RECORDER_P99_SHARE: f64 = 0.05;
+const RECORDER_P99_US: f64 = 200.0;
 /// Targets (reported, not asserted).
 const OVERHEAD_TARGET_US: f64 = 2000.0;
 const PYTHON_SPEEDUP_TARGET: f64 = 5.0;
@@ -270,6 +283,61 @@ fn shm_config(prefix: &str) -> ShmConfig {
 }
 
 // ---------------------------------------------------------------------------------------
+// The flight recorder beside the pipeline
+// ---------------------------------------------------------------------------------------
+
+/// A UAV's flight recorder as the vehicle runs it: a rotating recorder with the default
+/// settings (zstd, every chunk synced) behind its queue and writer thread; camera views and
+/// detections as the vehicle records them.
+struct BenchRecording {
+    queue: RecorderQueue,
+    thread: RecorderThread,
+    camera: ChannelId,
+    detections: ChannelId,
+    epoch: Instant,
+}
+
+impl BenchRecording {
+    fn open(dir: &Path) -> Self {
+        let cfg = RecorderConfig { dir: dir.to_owned(), ..RecorderConfig::default() };
+        let mut rec = Recorder::rotating(cfg, "uav-bench", FileMetadata::new()).expect("a recorder");
+        let camera = rec.channel(WellKnown::CompressedImage.channel("/uav-bench/camera"));
+        let detections = rec.channel(WellKnown::ImageAnnotations.channel("/uav-bench/detections"));
+        let epoch = Instant::now();
+        let (queue, thread) = RecorderQueue::spawn(rec, move || ns(epoch.elapsed())).expect("the writer thread");
+        Self { queue, thread, camera, detections, epoch }
+    }
+
+    fn camera(&self, header: &ImageHeader, pixels: &[u8]) {
+        let stamp = fg::Time::from_ns(header.capture_time_ns);
+        let view = camera_view(header, pixels, RECORDER_CAMERA_WIDTH, stamp, "camera").expect("a camera view");
+        self.queue.push(ns(self.epoch.elapsed()), self.camera, serde_json::to_vec(&view).expect("JSON"));
+    }
+
+    fn detections(&self, f: &FrameDetections) {
+        let boxes: Vec<ViewBox> = f
+            .detections
+            .iter()
+            .map(|d| ViewBox {
+                bbox: d.bbox,
+                label: format!("{} {:.2}", d.class, d.score),
+                victim: d.label == Some(Label::Victim),
+            })
+            .collect();
+        let a = annotations(&boxes, f.frame_size.0, RECORDER_CAMERA_WIDTH, fg::Time::from_ns(f.capture_time_ns));
+        self.queue.push(ns(self.epoch.elapsed()), self.detections, serde_json::to_vec(&a).expect("JSON"));
+    }
+
+    /// Finish the file; what was recorded.
+    fn close(self) -> Value {
+        let (_, stats) = self.queue.health();
+        let path = self.thread.close().expect("the recording closes");
+        let bytes = path.as_ref().and_then(|p| std::fs::metadata(p).ok()).map_or(0, |m| m.len());
+        json!({ "messages": stats.messages, "file_bytes": bytes, "views_dropped": stats.views_dropped })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
 // The live pipeline
 // ---------------------------------------------------------------------------------------
 
@@ -306,6 +374,8 @@ fn stage(s: &Samples) -> Value {
 /// One live run; returns its JSON and the figures the targets need.
 struct LiveResult {
     json: Value,
+    /// Capture → the detections handed to the link, p99.
+    path_p99_us: f64,
     overhead_p99_us: f64,
     overhead_excl_write_p99_us: f64,
     processing_p99_us: f64,
@@ -313,7 +383,8 @@ struct LiveResult {
     transport: Samples,
 }
 
-/// `detector` (loaded with `threads` intra-op threads) fed by `transport` at `rate_hz`, for `LIVE`.
+/// `detector` (loaded with `threads` intra-op threads) fed by `transport` at `rate_hz`, for
+/// `LIVE`; with `record`, a UAV's flight recorder beside it writing into that directory.
 fn live(
     detector: &mut Detector,
     threads: u32,
@@ -321,7 +392,15 @@ fn live(
     transport: Transport,
     rate_hz: f64,
     shm: &(ShmNode, String),
+    record: Option<&Path>,
 ) -> LiveResult {
+    let recording = record.map(BenchRecording::open);
+    let recorder_camera = match (&recording, &transport) {
+        (Some(_), Transport::Shm) => {
+            Some(ImageSubscriber::camera(&shm.0, &shm_config(&shm.1)).expect("recorder subscriber"))
+        }
+        _ => None,
+    };
     let (camera, source) = match transport {
         Transport::Shm => {
             let cfg = shm_config(&shm.1);
@@ -371,11 +450,28 @@ fn live(
             drop(camera);
             (times, late)
         });
-        // The link: drains the channel (decoding each message as a check).
+        let recording = recording.as_ref();
+        // The recorder's camera view: the newest frame at `RECORDER_CAMERA_HZ`, downsampled and
+        // JPEG-encoded on its own thread, as a UAV's recorder does.
+        if let (Some(rec), Some(sub)) = (recording, recorder_camera) {
+            s.spawn(move || {
+                while !done.load(Ordering::Acquire) {
+                    std::thread::sleep(Duration::from_secs_f64(1.0 / RECORDER_CAMERA_HZ));
+                    if let Ok((Some(frame), _)) = sub.try_receive_newest() {
+                        rec.camera(frame.header(), frame.payload());
+                    }
+                }
+            });
+        }
+        // The link: drains the channel (decoding each message as a check); with the recorder,
+        // each frame's detections are recorded as its annotations.
         let link = s.spawn(move || {
             let mut n = 0u64;
             for bytes in link_rx {
                 let msg: FrameDetections = decode(&bytes).expect("a FrameDetections");
+                if let Some(rec) = recording {
+                    rec.detections(&msg);
+                }
                 std::hint::black_box(msg);
                 n += 1;
             }
@@ -478,6 +574,7 @@ fn live(
         "pipeline_overhead",
         "pipeline_overhead_excl_write",
         "processing",
+        "path",
     ]
     .into_iter()
     .map(|k| (k, Samples::with_capacity(n)))
@@ -505,6 +602,7 @@ fn live(
         push("pipeline_overhead", transport + r.pre + r.post + r.handoff);
         push("pipeline_overhead_excl_write", transport.saturating_sub(write) + r.pre + r.post + r.handoff);
         push("processing", r.pre + r.release + r.inf + r.post + r.handoff);
+        push("path", Duration::from_nanos(age) + r.pre + r.release + r.inf + r.post + r.handoff);
     }
     let skipped: u64 = measured.iter().map(|r| r.skipped).sum();
     let last_id = records.last().map_or(0, |r| r.frame_id);
@@ -536,7 +634,13 @@ fn live(
         "detections_mean": round3(mean(&|r| r.detections as f64)),
         "message_bytes_mean": round3(mean(&|r| r.message_bytes as f64)),
     });
+    let recorded = recording.map(BenchRecording::close);
+    let mut json = json;
+    if let Some(r) = recorded {
+        json["recorder"] = r;
+    }
     LiveResult {
+        path_p99_us: st["path"].quantile_us(0.99),
         overhead_p99_us: st["pipeline_overhead"].quantile_us(0.99),
         overhead_excl_write_p99_us: st["pipeline_overhead_excl_write"].quantile_us(0.99),
         processing_p99_us: st["processing"].quantile_us(0.99),
@@ -746,6 +850,7 @@ fn main() {
     let mut pre_post_ratios = serde_json::Map::new();
     let mut inference_ratios = serde_json::Map::new();
     let mut skip_target = json!(null);
+    let mut recorder_target = json!(null);
     let mut python_versions = json!(null);
 
     for (size, model) in &models {
@@ -812,8 +917,8 @@ fn main() {
         inference_ratios.insert(size.to_string(), json!(round3(inf)));
 
         // Live at 30 Hz: zero copy, then the copying baseline.
-        let shm = live(&mut detector, THREADS, &frames, Transport::Shm, RATE_HZ, &service());
-        let copy = live(&mut detector, THREADS, &frames, Transport::Copy, RATE_HZ, &service());
+        let shm = live(&mut detector, THREADS, &frames, Transport::Shm, RATE_HZ, &service(), None);
+        let copy = live(&mut detector, THREADS, &frames, Transport::Copy, RATE_HZ, &service(), None);
         let mut entry = json!({
             "live_shm": shm.json,
             "live_copy": copy.json,
@@ -838,7 +943,7 @@ fn main() {
             let mut two_p99 = json!(null);
             if one_p99 >= FRAME_BUDGET_US {
                 let mut two = load(model, 2);
-                let r = live(&mut two, 2, &frames, Transport::Shm, RATE_HZ, &service());
+                let r = live(&mut two, 2, &frames, Transport::Shm, RATE_HZ, &service(), None);
                 entry["live_shm_2_threads"] = r.json.clone();
                 two_p99 = json!(round3(r.processing_p99_us));
                 if r.processing_p99_us < chosen.processing_p99_us {
@@ -848,7 +953,7 @@ fn main() {
             }
             let mut slow = json!(null);
             if chosen.skipped > 0 {
-                let r = live(&mut detector, threads, &frames, Transport::Shm, SLOW_RATE_HZ, &service());
+                let r = live(&mut detector, threads, &frames, Transport::Shm, SLOW_RATE_HZ, &service(), None);
                 entry["live_shm_15hz"] = r.json;
                 slow = json!({ "skipped": r.skipped, "processing_p99_us": round3(r.processing_p99_us) });
             }
@@ -864,6 +969,28 @@ fn main() {
                 "ran_15hz": !slow.is_null(),
                 "at_15hz": slow,
             });
+            // The flight recorder on and off, interleaved, on the vehicle's own settings.
+            let (mut on, mut off, mut runs) = (Vec::new(), Vec::new(), Vec::new());
+            for (i, record) in [true, false, true, false].into_iter().enumerate() {
+                let dir = tempfile::tempdir().expect("a recording directory");
+                let rate = if chosen.skipped > 0 { SLOW_RATE_HZ } else { RATE_HZ };
+                let r =
+                    live(&mut detector, threads, &frames, Transport::Shm, rate, &service(), record.then(|| dir.path()));
+                (if record { &mut on } else { &mut off }).push(r.path_p99_us);
+                runs.push(
+                    json!({ "run": i, "recorder": record, "path_p99_us": round3(r.path_p99_us), "live": r.json }),
+                );
+            }
+            let (p_on, p_off) = (on.iter().sum::<f64>() / 2.0, off.iter().sum::<f64>() / 2.0);
+            let allowed = (RECORDER_P99_SHARE * p_off).max(RECORDER_P99_US);
+            recorder_target = json!({
+                "met": (p_on - p_off).abs() <= allowed,
+                "path_p99_us_recorder_on": round3(p_on),
+                "path_p99_us_recorder_off": round3(p_off),
+                "difference_us": round3(p_on - p_off),
+                "allowed_us": round3(allowed),
+            });
+            entry["recorder_ab"] = json!(runs);
         }
         results.insert(key, entry);
     }
@@ -908,6 +1035,7 @@ fn main() {
                 "ours_p50_over_python_p50": inference_ratios,
             },
             "no_skips_320_30hz": skip_target,
+            "recorder_moves_path_p99_le_max_5pct_0_2ms": recorder_target,
         }),
     );
     drop(frames_file);

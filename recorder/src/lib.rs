@@ -12,7 +12,8 @@
 //!
 //! Channels are of two kinds ([`ChannelKind`]): *core inputs*, never dropped (postcard of the
 //! serde value, see [`codec`]), and *views* for people, dropped first and counted, with
-//! Foxglove's well-known schemas as JSON ([`foxglove`]). [`RecorderQueue`] puts a recorder
+//! Foxglove's well-known schemas as JSON ([`foxglove`]); camera frames become JPEG views with
+//! their detections drawn over them ([`camera`]). [`RecorderQueue`] puts a recorder
 //! behind bounded queues and a writer thread for a live vehicle.
 //!
 //! # Why the `mcap` crate and not the Foxglove SDK
@@ -31,6 +32,7 @@
 #![warn(missing_docs, unreachable_pub)]
 
 pub mod build;
+pub mod camera;
 mod channel;
 pub mod codec;
 mod config;

@@ -6,26 +6,34 @@
 //! wiring shows it what reaches the sinks and what the sources inject, and each shell says
 //! when its core starts afresh — the channels `glide sim --mcap` writes, so `glide replay`
 //! replays a live vehicle's first file through the cores too. Every role records its
-//! pose, transform and GNSS fix, and the supervisor's events as log lines ([`child`]).
+//! pose, transform and GNSS fix, and the supervisor's events as log lines ([`child`]); a
+//! UAV also its camera, downsampled, with its detections drawn over it
+//! ([`super::camera`], [`LiveRecording::detections`]).
 //! Log times are UTC: the vehicle's monotonic clock placed on its system clock at the start.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
+use glide_detection::{FrameDetections, Label};
 use glide_heartbeat::StateBoard;
+use glide_messages::shm::ImageHeader;
 use glide_messages::Pose2;
+use glide_recorder::camera::{annotations, camera_view, ViewBox};
 use glide_recorder::foxglove as fg;
+use glide_recorder::foxglove::WellKnown;
 use glide_recorder::metadata::CLOCK;
-use glide_recorder::{Alarm, FileMetadata, RecordError, Recorder, RecorderQueue, RecorderThread};
+use glide_recorder::{Alarm, ChannelId, FileMetadata, RecordError, Recorder, RecorderQueue, RecorderThread};
 use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::Role;
+use glide_runtime::shm::ShmConfig;
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, PanelBoard, RestartType, Severity, TreeEvent};
 use glide_runtime::tap::{CoreTap, StepTap};
 use glide_sim::record::FlowSetup;
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
+use super::camera::CameraView;
 use super::ugv::{self, UgvRecording};
 use super::views::VehicleViews;
 use super::writer::{LogClock, Writer};
@@ -38,8 +46,26 @@ pub(crate) const CHILD_NAME: &str = "recorder";
 enum Kind {
     /// The UGV: its core inputs and views.
     Ugv(Box<Mutex<UgvRecording<RecorderQueue>>>),
-    /// A UAV: the common views.
-    Uav(Mutex<(Writer<RecorderQueue>, VehicleViews)>),
+    /// A UAV: the common views, the camera and its detections.
+    Uav(Mutex<UavRecording>),
+}
+
+/// A UAV's recording.
+struct UavRecording {
+    w: Writer<RecorderQueue>,
+    views: VehicleViews,
+    /// `/<role>/camera`: the camera view.
+    camera: ChannelId,
+    /// `/<role>/detections`: the detections over it.
+    detections: ChannelId,
+}
+
+/// Where a UAV's camera view comes from: the camera service, at this rate.
+#[derive(Clone)]
+struct CameraSource {
+    shm: ShmConfig,
+    node_name: String,
+    hz: f64,
 }
 
 /// A live vehicle's recording (see the module docs); shared by the taps and the child.
@@ -48,6 +74,10 @@ pub(crate) struct LiveRecording {
     queue: RecorderQueue,
     thread: Mutex<Option<RecorderThread>>,
     dir: PathBuf,
+    clock: LogClock,
+    /// The camera view's width at most, pixels.
+    camera_width_px: u32,
+    camera: Option<CameraSource>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -83,10 +113,16 @@ impl LiveRecording {
         );
         let mut rec = Recorder::rotating(cfg.recorder.clone(), &cfg.vehicle.name, metadata)?;
         let ugv_channels = (role == Role::Ugv).then(|| ugv::register(&mut rec, datum));
-        let uav_views = (role != Role::Ugv).then(|| VehicleViews::register(&mut rec, role.as_str(), datum));
+        let uav_channels = (role != Role::Ugv).then(|| {
+            let views = VehicleViews::register(&mut rec, role.as_str(), datum);
+            let camera = rec.channel(WellKnown::CompressedImage.channel(&format!("/{}/camera", role.as_str())));
+            let detections =
+                rec.channel(WellKnown::ImageAnnotations.channel(&format!("/{}/detections", role.as_str())));
+            (views, camera, detections)
+        });
         let (queue, thread) = RecorderQueue::spawn(rec, move || clock.ns(monotonic_us()))?;
         let w = Writer::new(queue.clone(), clock);
-        let kind = match (ugv_channels, uav_views) {
+        let kind = match (ugv_channels, uav_channels) {
             (Some(channels), _) => {
                 let mut r = UgvRecording::new(w, channels);
                 if let Some(setup) = setup {
@@ -94,12 +130,29 @@ impl LiveRecording {
                 }
                 Kind::Ugv(Box::new(Mutex::new(r)))
             }
-            (None, Some(views)) => Kind::Uav(Mutex::new((w, views))),
+            (None, Some((views, camera, detections))) => {
+                Kind::Uav(Mutex::new(UavRecording { w, views, camera, detections }))
+            }
             (None, None) => unreachable!("every role has its views"),
         };
         let dir = cfg.recorder.dir.clone();
         tracing::info!(dir = %dir.display(), "recording the mission");
-        Ok(Some(Arc::new(Self { kind, queue, thread: Mutex::new(Some(thread)), dir })))
+        // A UAV with a camera service (a detector reads it, or a source writes it).
+        let has_camera = cfg.detection.enabled || cfg.camera_source.runs_a_source() || cfg.live.camera;
+        let camera = (role != Role::Ugv && has_camera).then(|| CameraSource {
+            shm: cfg.shm.clone(),
+            node_name: format!("glide-{}-recorder", cfg.vehicle.name),
+            hz: cfg.recorder.camera_hz,
+        });
+        Ok(Some(Arc::new(Self {
+            kind,
+            queue,
+            thread: Mutex::new(Some(thread)),
+            dir,
+            clock,
+            camera_width_px: cfg.recorder.camera_width_px,
+            camera,
+        })))
     }
 
     fn ugv(&self) -> Option<MutexGuard<'_, UgvRecording<RecorderQueue>>> {
@@ -128,8 +181,13 @@ impl LiveRecording {
         }
     }
 
-    /// A source outside the UGV's flow injected `out` at `t_us`.
+    /// A source outside the UGV's flow injected `out` at `t_us`. The LiDAR's windows and
+    /// points are left out: each is recorded as the input of the steps it feeds (mapping, the
+    /// emergency brake), and they are most of the bytes.
     pub(crate) fn source(&self, t_us: u64, out: &UgvOutput) {
+        if matches!(out, UgvOutput::Lidar(_) | UgvOutput::LidarPoints(_)) {
+            return;
+        }
         if let Some(mut r) = self.ugv() {
             r.source(t_us, out);
         }
@@ -141,17 +199,55 @@ impl LiveRecording {
         match &self.kind {
             Kind::Ugv(r) => lock(r).log(now, level, name, message),
             Kind::Uav(r) => {
-                let (w, views) = &mut *lock(r);
-                views.log(w, now, level, name, message);
+                let u = &mut *lock(r);
+                u.views.log(&mut u.w, now, level, name, message);
             }
         }
+    }
+
+    /// A UAV's camera frame: recorded as its view, stamped with its capture time.
+    pub(crate) fn camera(&self, header: &ImageHeader, pixels: &[u8]) {
+        let Kind::Uav(r) = &self.kind else { return };
+        let t_us = from_capture(header.capture_time_ns);
+        // Encoded before the lock: the frame's detections are not kept waiting.
+        match camera_view(header, pixels, self.camera_width_px, fg::Time::from_ns(self.clock.ns(t_us)), "camera") {
+            Ok(view) => {
+                let u = &mut *lock(r);
+                let channel = u.camera;
+                u.w.view(t_us, channel, &view);
+            }
+            Err(e) => tracing::debug!(error = %e, frame = header.frame_id, "camera frame not recorded"),
+        }
+    }
+
+    /// A UAV's detections on one frame, drawn over its camera view.
+    pub(crate) fn detections(&self, f: &FrameDetections) {
+        let Kind::Uav(r) = &self.kind else { return };
+        let t_us = from_capture(f.capture_time_ns);
+        let boxes: Vec<ViewBox> = f
+            .detections
+            .iter()
+            .map(|d| ViewBox {
+                bbox: d.bbox,
+                label: match d.label {
+                    Some(Label::Victim) => format!("victim {:.2}", d.score),
+                    Some(Label::Obstacle) => format!("obstacle {:.2}", d.score),
+                    None => format!("class {} {:.2}", d.class, d.score),
+                },
+                victim: d.label == Some(Label::Victim),
+            })
+            .collect();
+        let a = annotations(&boxes, f.frame_size.0, self.camera_width_px, fg::Time::from_ns(self.clock.ns(t_us)));
+        let u = &mut *lock(r);
+        let channel = u.detections;
+        u.w.view(t_us, channel, &a);
     }
 
     /// A UAV stands at `pose`, `altitude_m` up, now (the UGV's pose comes from its source).
     fn uav_pose(&self, pose: Pose2, altitude_m: f64) {
         if let Kind::Uav(r) = &self.kind {
-            let (w, views) = &mut *lock(r);
-            views.pose(w, monotonic_us(), pose, altitude_m);
+            let u = &mut *lock(r);
+            u.views.pose(&mut u.w, monotonic_us(), pose, altitude_m);
         }
     }
 
@@ -168,9 +264,15 @@ impl LiveRecording {
     fn take_error(&self) -> Option<String> {
         match &self.kind {
             Kind::Ugv(r) => lock(r).w.take_error(),
-            Kind::Uav(r) => lock(r).0.take_error(),
+            Kind::Uav(r) => lock(r).w.take_error(),
         }
     }
+}
+
+/// The vehicle-clock time (microseconds) of a CLOCK_MONOTONIC capture time (nanoseconds).
+fn from_capture(capture_ns: u64) -> u64 {
+    let age_us = glide_camera::clock::monotonic_ns().saturating_sub(capture_ns) / 1000;
+    monotonic_us().saturating_sub(age_us)
 }
 
 /// One UGV node's tap (see [`LiveRecording::tap`]).
@@ -248,6 +350,7 @@ pub(crate) struct RecorderArgs {
 
 /// The running incarnation.
 pub(crate) struct RecorderState {
+    camera: Option<CameraView>,
     rec: Arc<LiveRecording>,
     board: StateBoard,
     alarms: AlarmBoard,
@@ -292,7 +395,11 @@ impl Actor for RecorderActor {
                 }
             }
         });
-        Ok(RecorderState { rec, board, alarms, panels, ticks: 0, timer, events })
+        let camera = match &rec.camera {
+            Some(c) => Some(CameraView::start(rec.clone(), c.shm.clone(), c.node_name.clone(), c.hz)?),
+            None => None,
+        };
+        Ok(RecorderState { camera, rec, board, alarms, panels, ticks: 0, timer, events })
     }
 
     async fn post_stop(
@@ -302,6 +409,7 @@ impl Actor for RecorderActor {
     ) -> Result<(), ActorProcessingErr> {
         st.timer.abort();
         st.events.abort();
+        st.camera = None;
         Ok(())
     }
 
@@ -311,6 +419,9 @@ impl Actor for RecorderActor {
         RecorderMsg::Tick: RecorderMsg,
         st: &mut RecorderState,
     ) -> Result<(), ActorProcessingErr> {
+        if st.camera.as_ref().is_some_and(CameraView::ended) {
+            return Err("the camera view's thread ended".into());
+        }
         let s = st.board.get();
         st.rec.uav_pose(s.pose, f64::from(s.altitude_m));
         if st.ticks.is_multiple_of(10) {

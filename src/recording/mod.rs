@@ -7,7 +7,9 @@
 //! * [`ugv`]: the UGV's core-input channels and its own views.
 //! * [`live`]: a live vehicle's recorder: the taps in its actor shells, the supervisor's
 //!   events, the `recorder` child.
+//! * [`camera`]: a UAV's camera view, from the camera service on the recorder's own thread.
 
+pub(crate) mod camera;
 pub(crate) mod live;
 pub(crate) mod ugv;
 pub(crate) mod views;

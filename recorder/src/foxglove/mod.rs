@@ -28,6 +28,10 @@ pub enum WellKnown {
     SceneUpdate,
     /// `foxglove.Log`.
     Log,
+    /// `foxglove.CompressedImage`.
+    CompressedImage,
+    /// `foxglove.ImageAnnotations`.
+    ImageAnnotations,
 }
 
 impl WellKnown {
@@ -40,6 +44,8 @@ impl WellKnown {
             WellKnown::Grid => "foxglove.Grid",
             WellKnown::SceneUpdate => "foxglove.SceneUpdate",
             WellKnown::Log => "foxglove.Log",
+            WellKnown::CompressedImage => "foxglove.CompressedImage",
+            WellKnown::ImageAnnotations => "foxglove.ImageAnnotations",
         }
     }
 
@@ -52,6 +58,8 @@ impl WellKnown {
             WellKnown::Grid => schemas::grid(),
             WellKnown::SceneUpdate => schemas::scene_update(),
             WellKnown::Log => schemas::log(),
+            WellKnown::CompressedImage => schemas::compressed_image(),
+            WellKnown::ImageAnnotations => schemas::image_annotations(),
         };
         ChannelSpec::json_view(topic, self.name(), &schema)
     }

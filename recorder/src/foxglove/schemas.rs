@@ -127,3 +127,36 @@ pub fn log() -> String {
         }),
     )
 }
+
+/// `foxglove.CompressedImage`: a camera frame as JPEG or PNG.
+pub fn compressed_image() -> String {
+    object(
+        "foxglove.CompressedImage",
+        json!({
+            "timestamp": time(), "frame_id": {"type": "string"},
+            "data": {"type": "string", "contentEncoding": "base64"},
+            "format": {"type": "string", "description": "jpeg or png"},
+        }),
+    )
+}
+
+/// `foxglove.ImageAnnotations`: outlines and labels over a camera image (in pixels).
+pub fn image_annotations() -> String {
+    let point = json!({"type": "object", "title": "foxglove.Point2", "properties": {
+        "x": {"type": "number"}, "y": {"type": "number"}}});
+    object(
+        "foxglove.ImageAnnotations",
+        json!({
+            "circles": {"type": "array", "items": {"type": "object"}},
+            "points": {"type": "array", "items": {"type": "object", "title": "foxglove.PointsAnnotation", "properties": {
+                "timestamp": time(),
+                "type": {"type": "integer", "description": "1 POINTS, 2 LINE_LOOP, 3 LINE_STRIP, 4 LINE_LIST"},
+                "points": {"type": "array", "items": point},
+                "outline_color": color(), "outline_colors": {"type": "array", "items": color()},
+                "fill_color": color(), "thickness": {"type": "number"}}}},
+            "texts": {"type": "array", "items": {"type": "object", "title": "foxglove.TextAnnotation", "properties": {
+                "timestamp": time(), "position": point, "text": {"type": "string"},
+                "font_size": {"type": "number"}, "text_color": color(), "background_color": color()}}},
+        }),
+    )
+}

@@ -297,3 +297,100 @@ pub struct Log {
     /// Source line (0).
     pub line: u32,
 }
+
+/// `foxglove.CompressedImage`: a camera frame as JPEG or PNG.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CompressedImage {
+    /// The capture time.
+    pub timestamp: Time,
+    /// The camera's frame.
+    pub frame_id: String,
+    /// The encoded image, base64.
+    pub data: String,
+    /// `jpeg` or `png`.
+    pub format: String,
+}
+
+/// A point in image pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Point2 {
+    /// Column, pixels from the left.
+    pub x: f64,
+    /// Row, pixels from the top.
+    pub y: f64,
+}
+
+/// `foxglove.PointsAnnotation` of type `LINE_LOOP`: a closed outline over an image.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointsAnnotation {
+    /// The image's capture time (Foxglove draws it over the image of this time).
+    pub timestamp: Time,
+    /// 1 POINTS, 2 LINE_LOOP, 3 LINE_STRIP, 4 LINE_LIST.
+    #[serde(rename = "type")]
+    pub kind: u8,
+    /// The outline's corners, pixels.
+    pub points: Vec<Point2>,
+    /// The outline's colour.
+    pub outline_color: Color,
+    /// Per-point colours (none).
+    pub outline_colors: Vec<Color>,
+    /// Fill (transparent).
+    pub fill_color: Color,
+    /// Line width, pixels.
+    pub thickness: f64,
+}
+
+/// `foxglove.TextAnnotation`: a label over an image.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TextAnnotation {
+    /// The image's capture time.
+    pub timestamp: Time,
+    /// Where, pixels (the text's bottom-left).
+    pub position: Point2,
+    /// The text.
+    pub text: String,
+    /// Font size, pixels.
+    pub font_size: f64,
+    /// Text colour.
+    pub text_color: Color,
+    /// Background colour.
+    pub background_color: Color,
+}
+
+/// `foxglove.ImageAnnotations`: outlines and labels drawn over a camera image.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct ImageAnnotations {
+    /// Circles (none).
+    pub circles: Vec<serde_json::Value>,
+    /// Outlines.
+    pub points: Vec<PointsAnnotation>,
+    /// Labels.
+    pub texts: Vec<TextAnnotation>,
+}
+
+/// `LINE_LOOP`, [`PointsAnnotation::kind`].
+pub const LINE_LOOP: u8 = 2;
+
+impl ImageAnnotations {
+    /// Add a box `(x0, y0)`–`(x1, y1)` (pixels) at `timestamp`, labelled `label`.
+    pub fn boxed(&mut self, timestamp: Time, (x0, y0, x1, y1): (f64, f64, f64, f64), label: String, color: Color) {
+        let p = |x, y| Point2 { x, y };
+        self.points.push(PointsAnnotation {
+            timestamp,
+            kind: LINE_LOOP,
+            points: vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)],
+            outline_color: color,
+            outline_colors: Vec::new(),
+            fill_color: Color::default(),
+            thickness: 2.0,
+        });
+        self.texts.push(TextAnnotation {
+            timestamp,
+            position: p(x0, (y0 - 4.0).max(12.0)),
+            text: label,
+            font_size: 12.0,
+            text_color: color,
+            background_color: Color { r: 0.0, g: 0.0, b: 0.0, a: 0.5 },
+        });
+    }
+}
