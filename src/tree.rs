@@ -134,15 +134,13 @@ pub(crate) fn build(
             ugv = Some((parts.peers, parts.progress));
         }
         Role::UavSearch | Role::UavScout => {
-            let mut parts = crate::uav::children(
-                cfg,
-                link.clone(),
-                hardware,
-                board.clone(),
-                &readiness,
-                boot_epoch,
-                recording.clone(),
-            )?;
+            // A UAV's messages to the fleet are recorded as its actors send them.
+            let link = match &recording {
+                Some(rec) => crate::recording::link::RecordedLink::wrap(link.clone(), rec.clone()),
+                None => link.clone(),
+            };
+            let mut parts =
+                crate::uav::children(cfg, link, hardware, board.clone(), &readiness, boot_epoch, recording.clone())?;
             children.append(&mut parts.children);
             hooks.push(parts.hold.clone());
             uav = Some(parts);

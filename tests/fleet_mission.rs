@@ -119,7 +119,7 @@ fn the_fleet_finds_both_victims_and_drives_to_each_without_touching_an_obstacle(
 fn assert_recorded(s: &Value) {
     let mut spans = Vec::new();
     for (name, role) in [("ugv", "ugv"), ("uav-search", "uav-search"), ("uav-scout", "uav-scout")] {
-        let files = s["recordings"][name].as_array().unwrap_or_else(|| panic!("{name}'s recordings: {s}"));
+        let files = s["recordings"][name]["files"].as_array().unwrap_or_else(|| panic!("{name}'s recordings: {s}"));
         assert_eq!(files.len(), 1, "{name}: one file for a mission this short: {files:?}");
         let path = PathBuf::from(files[0].as_str().unwrap());
         let r = read_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -130,6 +130,10 @@ fn assert_recorded(s: &Value) {
         let mut views = vec!["pose", "fix", "log"];
         if name != "ugv" {
             views.push("camera");
+            let sent = r
+                .messages_of(&format!("/{role}/log"))
+                .any(|m| String::from_utf8_lossy(&m.data).contains("to the fleet"));
+            assert!(sent, "{name} recorded its messages to the fleet");
         }
         if name == "uav-search" {
             views.push("detections");

@@ -79,8 +79,8 @@ struct Report<'a> {
     /// CPU seconds and peak memory of the launcher and each vehicle process tree.
     resources: std::collections::BTreeMap<String, resources::Use>,
     /// Each vehicle's flight recordings of this run (`glide replay` replays the ground
-    /// vehicle's first).
-    recordings: std::collections::BTreeMap<String, Vec<PathBuf>>,
+    /// vehicle's first), with their size.
+    recordings: std::collections::BTreeMap<String, Recorded>,
     machine: String,
     date: String,
 }
@@ -204,7 +204,7 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
         resources: sampler.totals(),
         recordings: plans
             .iter()
-            .map(|p| (p.name.clone(), recordings_since(&opts.run_dir, &p.name, launched)))
+            .map(|p| (p.name.clone(), Recorded::since(&opts.run_dir, &p.name, launched, started.elapsed())))
             .collect(),
         machine: machine(),
         date: date(),
@@ -347,25 +347,45 @@ fn print_summary(r: &Report<'_>, kept: &[processes::Kept]) {
     for (name, u) in &r.resources {
         println!("  {name}: {:.1} CPU s, peak {:.0} MiB", u.cpu_s, u.max_rss_mib);
     }
-    for (name, files) in &r.recordings {
-        let files: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-        println!("  {name} recorded: {}", if files.is_empty() { "nothing".to_owned() } else { files.join(", ") });
+    for (name, r) in &r.recordings {
+        let files: Vec<String> = r.files.iter().map(|f| f.display().to_string()).collect();
+        let files = if files.is_empty() { "nothing".to_owned() } else { files.join(", ") };
+        println!("  {name} recorded {:.1} MB/min: {files}", r.bytes_per_minute / 1e6);
     }
 }
 
-/// The `.mcap` files of `vehicle` in `run_dir` written since `since`, oldest first.
-fn recordings_since(run_dir: &Path, vehicle: &str, since: std::time::SystemTime) -> Vec<PathBuf> {
-    let dir = run_dir.join("recordings").join(vehicle);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter(|e| e.metadata().and_then(|m| m.modified()).is_ok_and(|t| t >= since))
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
-        .collect();
-    files.sort();
-    files
+/// A vehicle's flight recordings of one run.
+#[derive(Serialize)]
+struct Recorded {
+    /// Its `.mcap` files, oldest first.
+    files: Vec<PathBuf>,
+    /// Their bytes.
+    bytes: u64,
+    /// Bytes per minute of the mission.
+    bytes_per_minute: f64,
+}
+
+impl Recorded {
+    /// The `.mcap` files of `vehicle` in `run_dir` written since `since`, over a mission of
+    /// `mission`.
+    fn since(run_dir: &Path, vehicle: &str, since: std::time::SystemTime, mission: Duration) -> Self {
+        let dir = run_dir.join("recordings").join(vehicle);
+        let mut files: Vec<(PathBuf, u64)> = std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| {
+                let m = e.metadata().ok()?;
+                let new = m.modified().is_ok_and(|t| t >= since);
+                let mcap = e.path().extension().is_some_and(|x| x == "mcap");
+                (new && mcap).then(|| (e.path(), m.len()))
+            })
+            .collect();
+        files.sort();
+        let bytes = files.iter().map(|f| f.1).sum();
+        let minutes = mission.as_secs_f64().max(1.0) / 60.0;
+        Self { files: files.into_iter().map(|f| f.0).collect(), bytes, bytes_per_minute: bytes as f64 / minutes }
+    }
 }
 
 /// The picture of the run: the world, the three trajectories and the detections, as SVG

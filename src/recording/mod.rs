@@ -8,8 +8,10 @@
 //! * [`live`]: a live vehicle's recorder: the taps in its actor shells, the supervisor's
 //!   events, the `recorder` child.
 //! * [`camera`]: a UAV's camera view, from the camera service on the recorder's own thread.
+//! * [`link`]: a UAV's messages to the fleet as log lines.
 
 pub(crate) mod camera;
+pub(crate) mod link;
 pub(crate) mod live;
 pub(crate) mod ugv;
 pub(crate) mod views;

@@ -93,15 +93,20 @@ impl PlannerState {
         let seq = self.latest().take_seq();
         let stamp_us = glide_runtime::clock::monotonic_us();
         let seen = self.tap.as_ref().map(|_| input.clone());
+        let latest = &self.latest;
+        let unanswered = |why: &str, client: &IsolatedClient| {
+            latest.lock().unwrap_or_else(|p| p.into_inner()).give_back_seq(seq);
+            failure(client, why)
+        };
         let plan = match &mut self.engine {
             Engine::Local(core) => core.on(input, seq, stamp_us),
             Engine::Isolated(client) => match client.call(&encode_request(&input, seq, stamp_us)).await {
-                Ok(reply) => decode_reply(&reply).map_err(|e| failure(client, &format!("sent a bad reply: {e}")))?,
+                Ok(reply) => decode_reply(&reply).map_err(|e| unanswered(&format!("sent a bad reply: {e}"), client))?,
                 Err(CallFailure::Actor(why)) => {
                     tracing::warn!(child = client.name(), %why, "the isolated planner refused an input");
                     None
                 }
-                Err(e) => return Err(failure(client, &fatal(&e).unwrap_or_else(|| e.to_string()))),
+                Err(e) => return Err(unanswered(&fatal(&e).unwrap_or_else(|| e.to_string()), client)),
             },
         };
         if let (Some(tap), Some(input)) = (&self.tap, seen) {

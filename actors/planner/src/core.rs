@@ -226,6 +226,15 @@ impl LatestInputs {
         self.next_seq += 1;
         self.next_seq
     }
+
+    /// Give back `seq`, the number last taken, when no core answered for it (the isolated
+    /// child died during the call): the numbers stay one per input a core handled, as the
+    /// lock-step flow counts them.
+    pub fn give_back_seq(&mut self, seq: u64) {
+        if seq == self.next_seq {
+            self.next_seq -= 1;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -235,6 +244,16 @@ mod tests {
     use glide_mapping::{Mapper, MappingConfig};
 
     use super::*;
+
+    #[test]
+    fn a_plan_number_given_back_is_taken_again_and_only_the_last_one() {
+        let mut latest = LatestInputs::default();
+        assert_eq!((latest.take_seq(), latest.take_seq()), (1, 2));
+        latest.give_back_seq(2);
+        assert_eq!(latest.take_seq(), 2, "no core answered for 2: the next input takes it");
+        latest.give_back_seq(1);
+        assert_eq!(latest.take_seq(), 3, "only the number last taken can be given back");
+    }
 
     fn window() -> GridUpdate {
         let mut mapper = Mapper::new(MappingConfig::default(), &UgvParams::default());
