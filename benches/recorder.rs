@@ -13,25 +13,8 @@ use std::time::{Duration, Instant};
 
 use glide_bench::{print_summary, round3};
 
-/// A 14 m wall across the straight line from the start to the victim, 17 m ahead.
-const WORLD: &str = r#"
-name = "one-wall"
-bounds_m = [60.0, 60.0]
-
-[start]
-x = 10.0
-y = 30.0
-heading_deg = 0.0
-
-[[victims]]
-x = 45.0
-y = 30.0
-
-[[obstacles]]
-center = [27.0, 30.0]
-size = [1.5, 14.0]
-yaw_deg = 0.0
-"#;
+/// One wall across the line from the start to the victim (`config/worlds/one-wall.toml`).
+const WORLD: &str = include_str!("../config/worlds/one-wall.toml");
 
 /// Liveness deadline of one mission (about 25 s of driving on an idle machine).
 const DEADLINE: Duration = Duration::from_secs(240);

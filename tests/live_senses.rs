@@ -20,25 +20,8 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 /// Liveness deadline: generous for a shared 2-core machine, never a speed assertion.
 const DEADLINE: Duration = Duration::from_secs(180);
 
-/// The wall of tests/live_sim.rs: 14 m across the line from the start to the victim.
-const WORLD: &str = r#"
-name = "one-wall"
-bounds_m = [60.0, 60.0]
-
-[start]
-x = 10.0
-y = 30.0
-heading_deg = 0.0
-
-[[victims]]
-x = 45.0
-y = 30.0
-
-[[obstacles]]
-center = [27.0, 30.0]
-size = [1.5, 14.0]
-yaw_deg = 0.0
-"#;
+/// One wall across the line from the start to the victim (`config/worlds/one-wall.toml`).
+const WORLD: &str = include_str!("../config/worlds/one-wall.toml");
 
 struct Vehicle {
     dir: tempfile::TempDir,

@@ -77,6 +77,8 @@ const THREADS: u32 = 1;
 /// The recorder's camera views per second (a UAV's `[recorder] camera_hz`) and width.
 const RECORDER_CAMERA_HZ: f64 = 2.0;
 const RECORDER_CAMERA_WIDTH: u32 = 640;
+/// Runs with the recorder and without, interleaved.
+const RECORDER_PAIRS: usize = 3;
 /// The recorder may move the detection path's p99 by at most the larger of these.
 const RECORDER_P99_SHARE: f64 = 0.05;
 const RECORDER_P99_US: f64 = 200.0;
@@ -292,6 +294,8 @@ fn shm_config(prefix: &str) -> ShmConfig {
 struct BenchRecording {
     queue: RecorderQueue,
     thread: RecorderThread,
+    /// How long each camera view took to make (downsample, JPEG, JSON).
+    views: std::sync::Mutex<Samples>,
     camera: ChannelId,
     detections: ChannelId,
     epoch: Instant,
@@ -305,13 +309,16 @@ impl BenchRecording {
         let detections = rec.channel(WellKnown::ImageAnnotations.channel("/uav-bench/detections"));
         let epoch = Instant::now();
         let (queue, thread) = RecorderQueue::spawn(rec, move || ns(epoch.elapsed())).expect("the writer thread");
-        Self { queue, thread, camera, detections, epoch }
+        Self { queue, thread, views: std::sync::Mutex::new(Samples::with_capacity(64)), camera, detections, epoch }
     }
 
     fn camera(&self, header: &ImageHeader, pixels: &[u8]) {
+        let t0 = Instant::now();
         let stamp = fg::Time::from_ns(header.capture_time_ns);
         let view = camera_view(header, pixels, RECORDER_CAMERA_WIDTH, stamp, "camera").expect("a camera view");
-        self.queue.push(ns(self.epoch.elapsed()), self.camera, serde_json::to_vec(&view).expect("JSON"));
+        let json = serde_json::to_vec(&view).expect("JSON");
+        self.views.lock().expect("not poisoned").push(t0.elapsed());
+        self.queue.push(ns(self.epoch.elapsed()), self.camera, json);
     }
 
     fn detections(&self, f: &FrameDetections) {
@@ -333,7 +340,13 @@ impl BenchRecording {
         let (_, stats) = self.queue.health();
         let path = self.thread.close().expect("the recording closes");
         let bytes = path.as_ref().and_then(|p| std::fs::metadata(p).ok()).map_or(0, |m| m.len());
-        json!({ "messages": stats.messages, "file_bytes": bytes, "views_dropped": stats.views_dropped })
+        let views = self.views.into_inner().expect("not poisoned");
+        json!({
+            "messages": stats.messages,
+            "file_bytes": bytes,
+            "views_dropped": stats.views_dropped,
+            "camera_view_us": stage(&views),
+        })
     }
 }
 
@@ -455,6 +468,7 @@ fn live(
         // JPEG-encoded on its own thread, as a UAV's recorder does.
         if let (Some(rec), Some(sub)) = (recording, recorder_camera) {
             s.spawn(move || {
+                glide_recorder::camera::yield_to_the_vehicle();
                 while !done.load(Ordering::Acquire) {
                     std::thread::sleep(Duration::from_secs_f64(1.0 / RECORDER_CAMERA_HZ));
                     if let Ok((Some(frame), _)) = sub.try_receive_newest() {
@@ -971,7 +985,7 @@ fn main() {
             });
             // The flight recorder on and off, interleaved, on the vehicle's own settings.
             let (mut on, mut off, mut runs) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, record) in [true, false, true, false].into_iter().enumerate() {
+            for (i, record) in [true, false].repeat(RECORDER_PAIRS).into_iter().enumerate() {
                 let dir = tempfile::tempdir().expect("a recording directory");
                 let rate = if chosen.skipped > 0 { SLOW_RATE_HZ } else { RATE_HZ };
                 let r =
@@ -981,7 +995,9 @@ fn main() {
                     json!({ "run": i, "recorder": record, "path_p99_us": round3(r.path_p99_us), "live": r.json }),
                 );
             }
-            let (p_on, p_off) = (on.iter().sum::<f64>() / 2.0, off.iter().sum::<f64>() / 2.0);
+            // The median run of each kind: one run's stall (the machine's, or either side's)
+            // does not decide; every run is in `recorder_ab`.
+            let (p_on, p_off) = (median(on), median(off));
             let allowed = (RECORDER_P99_SHARE * p_off).max(RECORDER_P99_US);
             recorder_target = json!({
                 "met": (p_on - p_off).abs() <= allowed,

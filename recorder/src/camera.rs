@@ -2,10 +2,12 @@
 //! `foxglove.CompressedImage`; and detection boxes as `foxglove.ImageAnnotations` on the
 //! downsampled image.
 
+use std::borrow::Cow;
+
+use fast_image_resize::images::{Image, ImageRef};
+use fast_image_resize::{FilterType as ResizeFilter, PixelType, ResizeAlg, ResizeOptions, Resizer};
 use glide_messages::shm::{HeaderError, ImageHeader, PixelFormat};
-use image::codecs::jpeg::JpegEncoder;
-use image::imageops::FilterType;
-use image::{ImageBuffer, Luma, Rgb};
+use jpeg_encoder::{ColorType, Encoder};
 
 use crate::foxglove::{self as fg, CompressedImage, ImageAnnotations};
 
@@ -21,6 +23,9 @@ pub enum CameraViewError {
     /// The frame has no pixels.
     #[error("the frame is empty ({0} x {1} px)")]
     Empty(u32, u32),
+    /// Downsampling failed.
+    #[error("downsampling: {0}")]
+    Resize(String),
     /// JPEG encoding failed.
     #[error("encoding the JPEG: {0}")]
     Encode(String),
@@ -50,41 +55,56 @@ pub fn camera_view(
 }
 
 /// The frame `header` describes in `pixels`, at most `max_width` wide (the aspect kept), as
-/// JPEG bytes.
+/// JPEG bytes. The frame is read in place (copied only when its rows are padded),
+/// downsampled with a bilinear convolution and encoded, both with SIMD where the CPU has it.
 pub fn jpeg_view(header: &ImageHeader, pixels: &[u8], max_width: u32) -> Result<Vec<u8>, CameraViewError> {
     let format = header.validate(pixels.len())?;
     let (w, h) = (header.width, header.height);
     if w == 0 || h == 0 {
         return Err(CameraViewError::Empty(w, h));
     }
+    let bpp = format.bytes_per_pixel() as usize;
+    let (row, stride) = (w as usize * bpp, header.stride as usize);
+    let tight: Cow<'_, [u8]> = if stride == row {
+        Cow::Borrowed(&pixels[..row * h as usize])
+    } else {
+        Cow::Owned(pixels.chunks(stride).take(h as usize).flat_map(|r| &r[..row]).copied().collect())
+    };
+    let (pixel_type, color) = match format {
+        PixelFormat::Mono8 => (PixelType::U8, ColorType::Luma),
+        PixelFormat::Rgb8 => (PixelType::U8x3, ColorType::Rgb),
+        PixelFormat::Bgr8 => (PixelType::U8x3, ColorType::Bgr),
+    };
     let scale = view_scale(w, max_width);
     let (vw, vh) = (((f64::from(w) * scale).round() as u32).max(1), ((f64::from(h) * scale).round() as u32).max(1));
-    let stride = header.stride as usize;
-    let row = |y: u32| &pixels[y as usize * stride..];
-    let mut jpeg = Vec::new();
-    let mut encoder = JpegEncoder::new_with_quality(&mut jpeg, JPEG_QUALITY);
-    let encoded = match format {
-        PixelFormat::Mono8 => {
-            let img = ImageBuffer::<Luma<u8>, _>::from_fn(w, h, |x, y| Luma([row(y)[x as usize]]));
-            let img = if scale < 1.0 { image::imageops::resize(&img, vw, vh, FilterType::Triangle) } else { img };
-            encoder.encode_image(&img)
-        }
-        PixelFormat::Rgb8 | PixelFormat::Bgr8 => {
-            let bgr = format == PixelFormat::Bgr8;
-            let img = ImageBuffer::<Rgb<u8>, _>::from_fn(w, h, |x, y| {
-                let p = &row(y)[x as usize * 3..x as usize * 3 + 3];
-                if bgr {
-                    Rgb([p[2], p[1], p[0]])
-                } else {
-                    Rgb([p[0], p[1], p[2]])
-                }
-            });
-            let img = if scale < 1.0 { image::imageops::resize(&img, vw, vh, FilterType::Triangle) } else { img };
-            encoder.encode_image(&img)
-        }
+    let view = if scale < 1.0 {
+        let resize = |e: &dyn std::fmt::Display| CameraViewError::Resize(e.to_string());
+        let src = ImageRef::new(w, h, &tight, pixel_type).map_err(|e| resize(&e))?;
+        let mut dst = Image::new(vw, vh, pixel_type);
+        let options = ResizeOptions::new().resize_alg(ResizeAlg::Convolution(ResizeFilter::Bilinear));
+        Resizer::new().resize(&src, &mut dst, &options).map_err(|e| resize(&e))?;
+        dst.into_vec()
+    } else {
+        tight.into_owned()
     };
-    encoded.map_err(|e| CameraViewError::Encode(e.to_string()))?;
+    let too_large = || CameraViewError::Encode(format!("{vw} x {vh} px is larger than a JPEG can be"));
+    let (jw, jh) = (u16::try_from(vw).map_err(|_| too_large())?, u16::try_from(vh).map_err(|_| too_large())?);
+    let mut jpeg = Vec::new();
+    Encoder::new(&mut jpeg, JPEG_QUALITY)
+        .encode(&view, jw, jh, color)
+        .map_err(|e| CameraViewError::Encode(e.to_string()))?;
     Ok(jpeg)
+}
+
+/// Run the calling thread at a lower scheduling priority (nice 10): the recorder's threads
+/// yield the CPU to the vehicle's. Best effort: a refusal is ignored.
+pub fn yield_to_the_vehicle() {
+    // SAFETY: gettid and setpriority have no memory preconditions; on Linux the nice value
+    // is per thread, and raising it needs no privilege.
+    unsafe {
+        let tid = libc::gettid();
+        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, 10);
+    }
 }
 
 /// One detection box as the view draws it: pixels of the full frame `(x0, y0, x1, y1)`, a
@@ -147,6 +167,16 @@ mod tests {
         assert_eq!((view.format.as_str(), view.data.len() % 4), ("jpeg", 0));
         let img = image::load_from_memory(&jpeg_view(&h, &px, 640).unwrap()).unwrap();
         assert_eq!((img.width(), img.height()), (320, 200), "a narrower frame is kept as it is");
+    }
+
+    #[test]
+    fn a_bgr_frame_is_recorded_in_rgb() {
+        let (mut h, _) = frame(1280, 720, PixelFormat::Bgr8);
+        h.stride = 1280 * 3;
+        let px: Vec<u8> = [200u8, 20, 10].repeat(1280 * 720);
+        let img = image::load_from_memory(&jpeg_view(&h, &px, 640).unwrap()).unwrap().to_rgb8();
+        let [r, g, b] = img.get_pixel(320, 180).0;
+        assert!(r < 30 && g < 40 && b > 170, "blue stays blue: ({r}, {g}, {b})");
     }
 
     #[test]

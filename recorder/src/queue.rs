@@ -5,7 +5,8 @@
 //! one past its bound is lost, which marks the current file not replayable and raises
 //! [`Alarm::CoreInputsLost`]. Views wait in a smaller queue and are dropped first (counted)
 //! when it is full. The writer takes core inputs before views and closes a chunk that has
-//! been open a chunk interval even when nothing arrives.
+//! been open a chunk interval even when nothing arrives. The writer runs at a lower
+//! scheduling priority than the vehicle's threads ([`crate::camera::yield_to_the_vehicle`]).
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -100,7 +101,10 @@ impl RecorderQueue {
         let queue = RecorderQueue { shared: shared.clone() };
         let handle = std::thread::Builder::new()
             .name("recorder".into())
-            .spawn(move || write_loop(recorder, &shared, clock))
+            .spawn(move || {
+                crate::camera::yield_to_the_vehicle();
+                write_loop(recorder, &shared, clock)
+            })
             .map_err(|source| RecordError::Io { path: PathBuf::from("<recorder thread>"), source })?;
         Ok((queue.clone(), RecorderThread { queue, handle }))
     }

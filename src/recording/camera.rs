@@ -1,8 +1,8 @@
 //! A UAV's camera view: the recorder's own subscriber on the vehicle's camera service (one of
 //! its `shm.camera.max_subscribers`, beside the detector's), taking the newest frame at
-//! `[recorder] camera_hz` and recording it downsampled to `camera_width_px` as a JPEG on
-//! its own thread, never on the detection path. The detections are drawn over it
-//! ([`LiveRecording::detections`]).
+//! `[recorder] camera_hz` and recording it downsampled to `camera_width_px` as a JPEG on its
+//! own thread, at a lower scheduling priority, never on the detection path. The detections
+//! are drawn over it ([`LiveRecording::detections`]).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -50,6 +50,7 @@ impl Drop for CameraView {
 }
 
 fn run(rec: &LiveRecording, shm: &ShmConfig, node_name: &str, period: Duration, stop: &AtomicBool) {
+    glide_recorder::camera::yield_to_the_vehicle();
     let mut camera: Option<(ShmNode, ImageSubscriber)> = None;
     let mut told = false;
     while !stop.load(Ordering::Relaxed) {

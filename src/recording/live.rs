@@ -50,6 +50,14 @@ enum Kind {
     Uav(Mutex<UavRecording>),
 }
 
+/// The channels a role's recording registered.
+enum Registered {
+    /// The UGV's.
+    Ugv((ugv::UgvChannels, VehicleViews)),
+    /// A UAV's: the common views, the camera, the detections.
+    Uav(VehicleViews, ChannelId, ChannelId),
+}
+
 /// A UAV's recording.
 struct UavRecording {
     w: Writer<RecorderQueue>,
@@ -112,28 +120,28 @@ impl LiveRecording {
             ],
         );
         let mut rec = Recorder::rotating(cfg.recorder.clone(), &cfg.vehicle.name, metadata)?;
-        let ugv_channels = (role == Role::Ugv).then(|| ugv::register(&mut rec, datum));
-        let uav_channels = (role != Role::Ugv).then(|| {
+        let registered = if role == Role::Ugv {
+            Registered::Ugv(ugv::register(&mut rec, datum))
+        } else {
             let views = VehicleViews::register(&mut rec, role.as_str(), datum);
             let camera = rec.channel(WellKnown::CompressedImage.channel(&format!("/{}/camera", role.as_str())));
             let detections =
                 rec.channel(WellKnown::ImageAnnotations.channel(&format!("/{}/detections", role.as_str())));
-            (views, camera, detections)
-        });
+            Registered::Uav(views, camera, detections)
+        };
         let (queue, thread) = RecorderQueue::spawn(rec, move || clock.ns(monotonic_us()))?;
         let w = Writer::new(queue.clone(), clock);
-        let kind = match (ugv_channels, uav_channels) {
-            (Some(channels), _) => {
+        let kind = match registered {
+            Registered::Ugv(channels) => {
                 let mut r = UgvRecording::new(w, channels);
                 if let Some(setup) = setup {
                     r.setup(monotonic_us(), setup);
                 }
                 Kind::Ugv(Box::new(Mutex::new(r)))
             }
-            (None, Some((views, camera, detections))) => {
+            Registered::Uav(views, camera, detections) => {
                 Kind::Uav(Mutex::new(UavRecording { w, views, camera, detections }))
             }
-            (None, None) => unreachable!("every role has its views"),
         };
         let dir = cfg.recorder.dir.clone();
         tracing::info!(dir = %dir.display(), "recording the mission");
@@ -425,18 +433,18 @@ impl Actor for RecorderActor {
         let s = st.board.get();
         st.rec.uav_pose(s.pose, f64::from(s.altitude_m));
         if st.ticks.is_multiple_of(10) {
-            report_health(st);
+            report_health(&st.rec, &st.alarms, &st.panels);
         }
         st.ticks += 1;
         Ok(())
     }
 }
 
-/// The recorder's health as the `recorder` panel and its alarms.
-fn report_health(st: &RecorderState) {
-    let (alarms, stats) = st.rec.queue.health();
+/// `rec`'s health as the `recorder` panel on `panels` and its alarms on `board`.
+fn report_health(rec: &LiveRecording, board: &AlarmBoard, panels: &PanelBoard) {
+    let (alarms, stats) = rec.queue.health();
     let panel = RecorderPanel {
-        dir: st.rec.dir.display().to_string(),
+        dir: rec.dir.display().to_string(),
         messages: stats.messages,
         message_bytes: stats.message_bytes,
         files_finished: stats.files_finished,
@@ -444,7 +452,7 @@ fn report_health(st: &RecorderState) {
         views_dropped: stats.views_dropped,
         core_inputs_lost: stats.core_inputs_lost,
     };
-    st.panels.publish(CHILD_NAME, &panel);
+    panels.publish(CHILD_NAME, &panel);
     let mut quota = false;
     for alarm in alarms {
         match alarm {
@@ -454,21 +462,21 @@ fn report_health(st: &RecorderState) {
                     "recordings take {used_bytes} bytes of a {quota_bytes}-byte quota even with older files removed: \
                      views are not recorded, core inputs are"
                 );
-                st.alarms.raise(QUOTA_ALARM, Severity::Warning, text);
+                board.raise(QUOTA_ALARM, Severity::Warning, text);
             }
             Alarm::CoreInputsLost { lost } => {
                 let text =
                     format!("{lost} core inputs lost (the recorder's queue overflowed): the file is not replayable");
-                st.alarms.raise(LOST_ALARM, Severity::Warning, text);
+                board.raise(LOST_ALARM, Severity::Warning, text);
             }
-            Alarm::WriteFailed(why) => st.alarms.raise(WRITE_ALARM, Severity::Warning, why),
+            Alarm::WriteFailed(why) => board.raise(WRITE_ALARM, Severity::Warning, why),
         }
     }
     if !quota {
-        st.alarms.clear(QUOTA_ALARM);
+        board.clear(QUOTA_ALARM);
     }
-    if let Some(e) = st.rec.take_error() {
-        st.alarms.raise(WRITE_ALARM, Severity::Warning, e);
+    if let Some(e) = rec.take_error() {
+        board.raise(WRITE_ALARM, Severity::Warning, e);
     }
 }
 
@@ -484,5 +492,40 @@ fn describe(event: &TreeEvent) -> (fg::LogLevel, String) {
         TreeEvent::Escalated { supervisor, cause } => (Error, format!("{supervisor} escalated: {cause}")),
         TreeEvent::SafeStateEngaged { hook } => (Warning, format!("safe state engaged: {hook}")),
         TreeEvent::SafeStateReleased => (Warning, "safe state released by the operator; the tree restarts".to_owned()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Instant;
+
+    use super::*;
+
+    #[test]
+    fn a_quota_that_cannot_be_met_raises_the_alarm_and_the_panel_counts_the_views_not_recorded() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = format!(
+            "[vehicle]\nname = \"uav-search\"\n[recorder]\ndir = {:?}\nquota_bytes = 1\nmax_file_bytes = 1\n",
+            dir.path()
+        );
+        let rec = LiveRecording::open(&VehicleConfig::parse(&text).unwrap(), None).unwrap().unwrap();
+        let (board, panels) = (AlarmBoard::new(), PanelBoard::new());
+        // The writer is a real thread on a real disk: views until it reports, within a
+        // liveness deadline.
+        let end = Instant::now() + Duration::from_secs(30);
+        let dropped = |p: &PanelBoard| p.snapshot()[CHILD_NAME]["views_dropped"].as_u64().unwrap_or(0);
+        loop {
+            rec.log(fg::LogLevel::Info, "test", "a view".into());
+            report_health(&rec, &board, &panels);
+            if board.snapshot().iter().any(|a| a.key == QUOTA_ALARM) && dropped(&panels) > 0 {
+                break;
+            }
+            assert!(Instant::now() < end, "no quota alarm: {:?} {:?}", board.snapshot(), panels.snapshot());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let alarm = board.snapshot().into_iter().find(|a| a.key == QUOTA_ALARM).unwrap();
+        assert_eq!(alarm.severity, Severity::Warning);
+        assert!(alarm.message.contains("views are not recorded"), "{}", alarm.message);
+        rec.close().unwrap();
     }
 }
