@@ -104,6 +104,7 @@ fn ugv_and_both_uavs_run_side_by_side() {
     let expected: [&[&str]; 3] = [
         &[
             "heartbeat",
+            "recorder",
             "drive-by-wire",
             "world",
             "pose",
@@ -117,8 +118,8 @@ fn ugv_and_both_uavs_run_side_by_side() {
             "emergency-brake",
             "inbox",
         ],
-        &["heartbeat", "px4-sim", "autopilot", "state"],
-        &["heartbeat", "px4-sim", "autopilot", "state", "tasks"],
+        &["heartbeat", "recorder", "px4-sim", "autopilot", "state"],
+        &["heartbeat", "recorder", "px4-sim", "autopilot", "state", "tasks"],
     ];
     for ((name, config, _), children) in configs.iter().zip(expected) {
         let s = status(config, &run).expect("still answering");
