@@ -120,7 +120,9 @@ pub(crate) fn build(
     let setup = (role == Role::Ugv).then(|| crate::ugv::flow_setup(cfg, hardware, link.vehicle(), boot_epoch));
     let recording = LiveRecording::open(cfg, setup.as_ref())?;
     if let Some(rec) = &recording {
-        children.push(recorder::child(rec.clone(), board.clone()));
+        // The UGV's messages from the fleet are its flow's sources, recorded as such.
+        let received = (role != Role::Ugv).then(|| link.clone());
+        children.push(recorder::child(rec.clone(), board.clone(), received));
     }
     let mut hooks: Vec<Arc<dyn SafeState>> = Vec::new();
     let mut ugv = None;

@@ -121,7 +121,8 @@ pub(crate) fn children(
             children.push(rendered_camera_child(cfg, tap)?);
         }
     }
-    children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone()));
+    let commands = recording.as_ref().and_then(|r| r.px4_commands());
+    children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone(), commands));
     children.push(state_child(handle.clone(), board));
     let autopilot = Peer::named(glide_autopilot::supervision::CHILD_NAME);
     if cfg.role() == Role::UavScout {

@@ -358,7 +358,9 @@ pub(crate) fn children_with(
     let memory = FirmwareMemory::default();
     let sim = (hardware == Hardware::Simulated).then(SharedPacmod::new);
 
-    let mut children = vec![dbw::child(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory.clone(), sim.clone())];
+    let frames = recording.as_ref().and_then(|r| r.pacmod_frames());
+    let mut children =
+        vec![dbw::child(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory.clone(), sim.clone(), frames.clone())];
     let own_senses = senses::plan(cfg, hardware, world);
     if let (Some(sim), true) = (&sim, world) {
         let setup = glide_sim_live::WorldSetup {
@@ -444,6 +446,6 @@ pub(crate) fn children_with(
     ));
     let p = peers.clone();
     children.push(crate::inbox::child(link, Arc::new(move |msg| p.source(UgvOutput::Fleet(msg)))));
-    let brake_hold = UgvBrakeHold::new(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory, sim);
+    let brake_hold = UgvBrakeHold::new(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory, sim).observed(frames);
     Ok(UgvParts { children, peers, brake_hold, progress })
 }

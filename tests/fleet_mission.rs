@@ -138,6 +138,29 @@ fn assert_recorded(s: &Value) {
         if name == "uav-search" {
             views.push("detections");
         }
+        // Its commands to the vehicle: drive commands, or what the companion sent PX4.
+        let command = if name == "ugv" { "speed " } else { "COMMAND_LONG" };
+        let commanded =
+            r.messages_of(&format!("/{role}/commands")).any(|m| String::from_utf8_lossy(&m.data).contains(command));
+        assert!(commanded, "{name} recorded its commands ({command})");
+        if name == "uav-scout" {
+            let flown = r
+                .messages_of("/uav-scout/commands")
+                .any(|m| String::from_utf8_lossy(&m.data).contains("SET_POSITION_TARGET_LOCAL_NED"));
+            let tasked = r
+                .messages_of("/uav-scout/log")
+                .any(|m| String::from_utf8_lossy(&m.data).contains("from the fleet: ScoutTask"));
+            assert!(flown && tasked, "the scout recorded its tasks from the fleet and its setpoints");
+        }
+        if name == "uav-search" {
+            let uploaded = r
+                .messages_of("/uav-search/commands")
+                .any(|m| String::from_utf8_lossy(&m.data).contains("MISSION_COUNT"));
+            assert!(uploaded, "the searcher recorded its survey's upload");
+        }
+        if name == "ugv" {
+            assert!(r.messages_of("/ugv/pacmod").count() > 0, "the UGV recorded its PACMOD frames");
+        }
         for view in views {
             assert!(r.messages_of(&format!("/{role}/{view}")).count() > 0, "{name} recorded /{role}/{view}");
         }

@@ -148,13 +148,36 @@ fn mission(lidar_window_m: f64, isolate_planner: bool) -> String {
     let log = std::fs::read_to_string(&log).unwrap();
     assert!(log.contains("victim reached"), "no arrival logged");
     assert!(!log.contains("touches an obstacle"), "the vehicle touched the wall:\n{log}");
-    replays_identically(&dir.path().join("recordings"), if killed.is_some() { 1 } else { 0 });
+    let recording = replays_identically(&dir.path().join("recordings"), if killed.is_some() { 1 } else { 0 });
+    records_the_actuators(&recording);
     log
 }
 
-/// The mission's flight recording (one file) replays through the cores to the outputs the
-/// live cores gave, bit for bit, with `restarts` cores started afresh on the way.
-fn replays_identically(recordings: &std::path::Path, restarts: u32) {
+/// The recording shows each drive command and every PACMOD frame, both ways, decoded.
+fn records_the_actuators(path: &std::path::Path) {
+    let r = glide_recorder::read::read_file(path).unwrap();
+    let lines = |topic: &str| -> Vec<String> {
+        r.messages_of(topic)
+            .map(|m| {
+                serde_json::from_slice::<serde_json::Value>(&m.data).unwrap()["message"].as_str().unwrap().to_owned()
+            })
+            .collect()
+    };
+    let commands = lines("/ugv/commands");
+    assert!(commands.iter().any(|c| c.starts_with("speed ")), "drive commands recorded: {:?}", commands.first());
+    let frames = lines("/ugv/pacmod");
+    for (way, what) in [("tx", "SteeringCmd"), ("tx", "PedalCmd"), ("rx", "VehicleSpeedRpt")] {
+        assert!(
+            frames.iter().any(|f| f.starts_with(way) && f.contains(what)),
+            "{way} {what} recorded on /ugv/pacmod: {:?}",
+            &frames[..frames.len().min(5)]
+        );
+    }
+}
+
+/// The mission's flight recording (one file, returned) replays through the cores to the
+/// outputs the live cores gave, bit for bit, with `restarts` cores started afresh on the way.
+fn replays_identically(recordings: &std::path::Path, restarts: u32) -> std::path::PathBuf {
     let files: Vec<_> = std::fs::read_dir(recordings).unwrap().map(|e| e.unwrap().path()).collect();
     assert_eq!(files.len(), 1, "one recording: {files:?}");
     let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("replay").arg(&files[0]).output().unwrap();
@@ -167,6 +190,7 @@ fn replays_identically(recordings: &std::path::Path, restarts: u32) {
         n => format!("{n} core restarts)"),
     };
     assert!(stdout.contains(&expected), "{restarts} restarts replayed: {stdout}");
+    files[0].clone()
 }
 
 #[test]

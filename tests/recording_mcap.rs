@@ -88,6 +88,7 @@ fn a_sim_recording_opens_with_pythons_mcap_reader_and_replays_bit_for_bit() {
             ("/ugv/grid", "json", "foxglove.Grid"),
             ("/ugv/victims", "json", "foxglove.SceneUpdate"),
             ("/ugv/log", "json", "foxglove.Log"),
+            ("/ugv/commands", "json", "foxglove.Log"),
         ];
         for (topic, encoding, schema) in expect {
             let ch = &v["channels"][topic];

@@ -540,6 +540,7 @@ mod tests {
                 ugv.clone(),
                 memory.clone(),
                 Some(pacmod.clone()),
+                None,
             ))
             .child(child(setup, pacmod.clone(), out, StateBoard::new()));
         let brake_hold = UgvBrakeHold::new(dbw_cfg, ugv, memory, Some(pacmod.clone()));

@@ -1,7 +1,7 @@
 //! A UAV's messages to the fleet as log lines: the link its actors send through, recording
-//! each message's kind as it is sent (the heartbeat and the vehicle state, once a second
-//! each, are left out). The UGV's are recorded at its wiring's link sink and in its cores'
-//! steps.
+//! each message's kind as it is sent (the [`keepalive`]s, once a second each, are left out).
+//! The UGV's are recorded at its wiring's link sink and in its cores' steps; what a UAV
+//! receives, by the recorder child.
 
 use std::sync::Arc;
 
@@ -25,10 +25,16 @@ impl RecordedLink {
     }
 
     fn note(&self, msg: &WireMessage) {
-        if !matches!(msg, WireMessage::Heartbeat(_) | WireMessage::VehicleState(_)) {
+        if !keepalive(msg) {
             self.rec.log(LogLevel::Info, "link", format!("to the fleet: {}", wire_kind(msg)));
         }
     }
+}
+
+/// The heartbeat and the vehicle state: every vehicle sends them once a second, and a log
+/// line each would bury the rest.
+pub(crate) fn keepalive(msg: &WireMessage) -> bool {
+    matches!(msg, WireMessage::Heartbeat(_) | WireMessage::VehicleState(_))
 }
 
 impl Link for RecordedLink {

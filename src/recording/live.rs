@@ -5,17 +5,23 @@
 //! its core ([`LiveRecording::tap`]: the time the shell read, the input, the outputs), the
 //! wiring shows it what reaches the sinks and what the sources inject, and each shell says
 //! when its core starts afresh — the channels `glide sim --mcap` writes, so `glide replay`
-//! replays a live vehicle's first file through the cores too. Every role records its
-//! pose, transform and GNSS fix, and the supervisor's events as log lines ([`child`]); a
-//! UAV also its camera, downsampled, with its detections drawn over it
-//! ([`super::camera`], [`LiveRecording::detections`]).
+//! replays a live vehicle's first file through the cores too; the UGV's PACMOD frames are
+//! a view ([`LiveRecording::pacmod_frames`]). Every role records its pose, transform and
+//! GNSS fix, and the supervisor's events as log lines ([`child`]); a UAV also its camera,
+//! downsampled, with its detections drawn over it ([`super::camera`],
+//! [`LiveRecording::detections`]), what it sends PX4 ([`LiveRecording::px4_commands`]) and
+//! the messages it receives from the fleet ([`child`]).
 //! Log times are UTC: the vehicle's monotonic clock placed on its system clock at the start.
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
+use glide_autopilot::actor::SentObserver;
+use glide_autopilot::mavlink_common::MavMessage;
 use glide_detection::{FrameDetections, Label};
+use glide_drive_by_wire::bus::FrameObserver;
+use glide_drive_by_wire::codec::PacmodFrame;
 use glide_heartbeat::StateBoard;
 use glide_messages::shm::ImageHeader;
 use glide_messages::Pose2;
@@ -27,6 +33,7 @@ use glide_recorder::{Alarm, ChannelId, FileMetadata, RecordError, Recorder, Reco
 use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::Role;
+use glide_runtime::link::SharedLink;
 use glide_runtime::shm::ShmConfig;
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, PanelBoard, RestartType, Severity, TreeEvent};
 use glide_runtime::tap::{CoreTap, StepTap};
@@ -34,6 +41,8 @@ use glide_sim::record::FlowSetup;
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use super::camera::CameraView;
+use super::link::keepalive;
+use super::ugv::wire_kind;
 use super::ugv::{self, UgvRecording};
 use super::views::VehicleViews;
 use super::writer::{LogClock, Writer};
@@ -52,8 +61,8 @@ enum Kind {
 
 /// The channels a role's recording registered.
 enum Registered {
-    /// The UGV's.
-    Ugv((ugv::UgvChannels, VehicleViews)),
+    /// The UGV's, and its PACMOD frames' view.
+    Ugv((ugv::UgvChannels, VehicleViews), ChannelId),
     /// A UAV's: the common views, the camera, the detections.
     Uav(VehicleViews, ChannelId, ChannelId),
 }
@@ -121,7 +130,8 @@ impl LiveRecording {
         );
         let mut rec = Recorder::rotating(cfg.recorder.clone(), &cfg.vehicle.name, metadata)?;
         let registered = if role == Role::Ugv {
-            Registered::Ugv(ugv::register(&mut rec, datum))
+            let channels = ugv::register(&mut rec, datum);
+            Registered::Ugv(channels, ugv::register_pacmod(&mut rec))
         } else {
             let views = VehicleViews::register(&mut rec, role.as_str(), datum);
             let camera = rec.channel(WellKnown::CompressedImage.channel(&format!("/{}/camera", role.as_str())));
@@ -132,8 +142,8 @@ impl LiveRecording {
         let (queue, thread) = RecorderQueue::spawn(rec, move || clock.ns(monotonic_us()))?;
         let w = Writer::new(queue.clone(), clock);
         let kind = match registered {
-            Registered::Ugv(channels) => {
-                let mut r = UgvRecording::new(w, channels);
+            Registered::Ugv(channels, pacmod) => {
+                let mut r = UgvRecording::new(w, channels).with_pacmod(pacmod);
                 if let Some(setup) = setup {
                     r.setup(monotonic_us(), setup);
                 }
@@ -199,6 +209,33 @@ impl LiveRecording {
         if let Some(mut r) = self.ugv() {
             r.source(t_us, out);
         }
+    }
+
+    /// What shows the recorder the UGV's PACMOD frames (`/ugv/pacmod`); `None` on a UAV.
+    pub(crate) fn pacmod_frames(self: &Arc<Self>) -> Option<FrameObserver<PacmodFrame>> {
+        let rec = self.clone();
+        let observer: FrameObserver<PacmodFrame> = Arc::new(move |direction, frame| {
+            if let Some(mut r) = rec.ugv() {
+                r.pacmod_frame(monotonic_us(), direction, frame);
+            }
+        });
+        matches!(self.kind, Kind::Ugv(_)).then_some(observer)
+    }
+
+    /// What shows the recorder a UAV's messages to PX4 (`/<role>/commands`), but for the
+    /// link's keepalives (HEARTBEAT, TIMESYNC); `None` on the UGV.
+    pub(crate) fn px4_commands(self: &Arc<Self>) -> Option<SentObserver> {
+        let rec = self.clone();
+        let observer = SentObserver(Arc::new(move |msg: &MavMessage| {
+            if matches!(msg, MavMessage::HEARTBEAT(_) | MavMessage::TIMESYNC(_)) {
+                return;
+            }
+            if let Kind::Uav(r) = &rec.kind {
+                let u = &mut *lock(r);
+                u.views.command(&mut u.w, monotonic_us(), "px4", format!("{msg:?}"));
+            }
+        }));
+        matches!(self.kind, Kind::Uav(_)).then_some(observer)
     }
 
     /// A log line from `name`, now.
@@ -328,13 +365,15 @@ const WRITE_ALARM: &str = "recorder/write";
 const TICK: Duration = Duration::from_millis(100);
 
 /// The recorder child: the supervisor's events as log lines, the recorder's health as the
-/// `recorder` panel and its alarms, a UAV's pose from the state board. It runs through the
-/// safe state (a hold is what a recording must show).
-pub(crate) fn child(rec: Arc<LiveRecording>, board: StateBoard) -> ChildSpec {
+/// `recorder` panel and its alarms, a UAV's pose from the state board and, given a UAV's
+/// `link`, the messages it receives from the fleet as log lines (but for the heartbeats and
+/// vehicle states). It runs through the safe state (a hold is what a recording must show).
+pub(crate) fn child(rec: Arc<LiveRecording>, board: StateBoard, link: Option<SharedLink>) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         let args = RecorderArgs {
             rec: rec.clone(),
             board: board.clone(),
+            link: link.clone(),
             events: ctx.tree().subscribe(),
             alarms: ctx.alarms().clone(),
             panels: ctx.panels().clone(),
@@ -351,6 +390,7 @@ pub(crate) struct RecorderActor;
 pub(crate) struct RecorderArgs {
     rec: Arc<LiveRecording>,
     board: StateBoard,
+    link: Option<SharedLink>,
     events: tokio::sync::broadcast::Receiver<TreeEvent>,
     alarms: AlarmBoard,
     panels: PanelBoard,
@@ -366,6 +406,7 @@ pub(crate) struct RecorderState {
     ticks: u64,
     timer: ractor::concurrency::JoinHandle<()>,
     events: tokio::task::JoinHandle<()>,
+    received: Option<tokio::task::JoinHandle<()>>,
 }
 
 /// The recorder child's messages.
@@ -385,7 +426,7 @@ impl Actor for RecorderActor {
         myself: ActorRef<RecorderMsg>,
         args: RecorderArgs,
     ) -> Result<RecorderState, ActorProcessingErr> {
-        let RecorderArgs { rec, board, mut events, alarms, panels } = args;
+        let RecorderArgs { rec, board, link, mut events, alarms, panels } = args;
         let timer = myself.send_interval(TICK, || RecorderMsg::Tick);
         let log = rec.clone();
         let events = tokio::spawn(async move {
@@ -403,11 +444,23 @@ impl Actor for RecorderActor {
                 }
             }
         });
+        let received = link.map(|link| {
+            let mut inbox = link.subscribe();
+            let log = rec.clone();
+            tokio::spawn(async move {
+                while let Some(d) = inbox.recv().await {
+                    if !keepalive(&d.message) {
+                        let line = format!("from the fleet: {} (vehicle {})", wire_kind(&d.message), d.from.0);
+                        log.log(fg::LogLevel::Info, "link", line);
+                    }
+                }
+            })
+        });
         let camera = match &rec.camera {
             Some(c) => Some(CameraView::start(rec.clone(), c.shm.clone(), c.node_name.clone(), c.hz)?),
             None => None,
         };
-        Ok(RecorderState { camera, rec, board, alarms, panels, ticks: 0, timer, events })
+        Ok(RecorderState { camera, rec, board, alarms, panels, ticks: 0, timer, events, received })
     }
 
     async fn post_stop(
@@ -417,6 +470,9 @@ impl Actor for RecorderActor {
     ) -> Result<(), ActorProcessingErr> {
         st.timer.abort();
         st.events.abort();
+        if let Some(received) = &st.received {
+            received.abort();
+        }
         st.camera = None;
         Ok(())
     }

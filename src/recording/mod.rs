@@ -3,7 +3,7 @@
 //!
 //! * [`writer`]: encoding onto a recorder (a file directly, or a live vehicle's queue), and
 //!   the log-time base.
-//! * [`views`]: the views every vehicle has (pose, transform, GNSS fix, log).
+//! * [`views`]: the views every vehicle has (pose, transform, GNSS fix, log, commands).
 //! * [`ugv`]: the UGV's core-input channels and its own views.
 //! * [`live`]: a live vehicle's recorder: the taps in its actor shells, the supervisor's
 //!   events, the `recorder` child.

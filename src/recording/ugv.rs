@@ -1,16 +1,18 @@
 //! The UGV's recording: the core-input channels `glide replay` feeds back through the
 //! cores (the flow's setup, every step of every node, the sources' outputs, the nodes'
-//! starts, keyframes) and the UGV's own views (the plan, the planning window, the victims),
-//! next to the [`VehicleViews`].
+//! starts, keyframes) and the UGV's own views (the plan, the planning window, the victims,
+//! on a live vehicle its PACMOD frames), next to the [`VehicleViews`].
 
-use glide_messages::local::PlanStatus;
+use glide_drive_by_wire::bus::Direction;
+use glide_drive_by_wire::codec::{self as pacmod, PacmodFrame};
+use glide_messages::local::{ControlCommand, PlanStatus};
 use glide_messages::{Point2, WireMessage};
 use glide_recorder::foxglove::{self as fg, WellKnown};
 use glide_recorder::{ChannelId, ChannelSpec, Recorder};
 use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
 use glide_sim::record::{CoreStart, FlowSetup, Keyframe};
 
-use super::views::{Datum, Every, VehicleViews};
+use super::views::{self, Datum, Every, VehicleViews};
 use super::writer::{Output, Writer};
 
 /// The core-input channel of the flow's setup.
@@ -27,6 +29,9 @@ pub(crate) const STEP_TYPE: &str = "glide_sim::record::CoreStep";
 pub(crate) const SOURCE_TYPE: &str = "glide_sim::record::SourceOutput";
 pub(crate) const KEYFRAME_TYPE: &str = "glide_sim::record::Keyframe";
 pub(crate) const START_TYPE: &str = "glide_sim::record::CoreStart";
+
+/// A live UGV's view of every PACMOD frame its drive-by-wire sends and receives.
+pub(crate) const PACMOD_TOPIC: &str = "/ugv/pacmod";
 
 /// The core-input channel of `node`.
 pub(crate) fn node_topic(node: UgvNode) -> String {
@@ -83,6 +88,8 @@ pub(crate) struct UgvRecording<O> {
     /// The common views.
     pub(crate) views: VehicleViews,
     ch: Channels,
+    /// `/ugv/pacmod`, on a live vehicle.
+    pacmod: Option<ChannelId>,
     grid_every: Every,
     grid: Option<glide_messages::local::GridUpdate>,
     victims: Vec<Point2>,
@@ -104,6 +111,11 @@ pub(crate) fn register(rec: &mut Recorder, datum: Datum) -> (UgvChannels, Vehicl
     (UgvChannels(ch), VehicleViews::register(rec, "ugv", datum))
 }
 
+/// Register a live UGV's PACMOD frames' view on `rec`.
+pub(crate) fn register_pacmod(rec: &mut Recorder) -> ChannelId {
+    rec.channel(WellKnown::Log.channel(PACMOD_TOPIC))
+}
+
 /// The UGV's channels, registered on a recorder.
 pub(crate) struct UgvChannels(Channels);
 
@@ -114,10 +126,26 @@ impl<O: Output> UgvRecording<O> {
             w,
             views,
             ch: channels.0,
+            pacmod: None,
             grid_every: Every::default(),
             grid: None,
             victims: Vec::new(),
             reached: Vec::new(),
+        }
+    }
+
+    /// The same recording, with the PACMOD frames' view (a live vehicle's, registered with
+    /// [`register_pacmod`]).
+    pub(crate) fn with_pacmod(mut self, channel: ChannelId) -> Self {
+        self.pacmod = Some(channel);
+        self
+    }
+
+    /// A PACMOD frame crossed the bus at `t_us`.
+    pub(crate) fn pacmod_frame(&mut self, t_us: u64, direction: Direction, frame: &PacmodFrame) {
+        if let Some(channel) = self.pacmod {
+            let (level, message) = pacmod_line(direction, frame);
+            views::line(&mut self.w, channel, t_us, level, "pacmod", message);
         }
     }
 
@@ -264,6 +292,7 @@ impl<O: Output> UgvRecording<O> {
             Delivery::Link(msg) => {
                 self.log(t_us, fg::LogLevel::Info, "link", format!("to the fleet: {}", wire_kind(msg)))
             }
+            Delivery::DriveByWire(c) => self.views.command(&mut self.w, t_us, "drive-by-wire", command_line(c)),
             _ => {}
         }
         for out in outputs {
@@ -280,6 +309,27 @@ impl<O: Output> UgvRecording<O> {
         if self.grid.is_some() && self.grid_every.due(t_us, GRID_HZ) {
             self.grid_view(t_us);
         }
+    }
+}
+
+/// A drive command as a log line.
+fn command_line(c: &ControlCommand) -> String {
+    format!(
+        "speed {:.2} m/s, road-wheel angle {:.3} rad, brake {:.2}",
+        c.target_speed_mps, c.road_wheel_angle_rad, c.brake
+    )
+}
+
+/// A PACMOD frame as a log line: the way it went, its candump spelling and what it decodes
+/// to (a frame the codec does not know is a warning).
+fn pacmod_line(direction: Direction, frame: &PacmodFrame) -> (fg::LogLevel, String) {
+    let way = match direction {
+        Direction::Sent => "tx",
+        Direction::Received => "rx",
+    };
+    match pacmod::decode(frame) {
+        Ok(m) => (fg::LogLevel::Info, format!("{way} {frame} {m:?}")),
+        Err(e) => (fg::LogLevel::Warning, format!("{way} {frame} not decoded: {e}")),
     }
 }
 
@@ -310,5 +360,19 @@ mod tests {
         let source: SourceOutput =
             codec::decode(&codec::encode(&SourceRef { t_us: 9, output: &out }).unwrap()).unwrap();
         assert_eq!(codec::encode(&source.output).unwrap(), codec::encode(&out).unwrap());
+    }
+
+    #[test]
+    fn a_pacmod_frame_is_logged_with_its_way_its_bytes_and_what_it_decodes_to() {
+        let cmd = pacmod::PedalCmd { pedal: pacmod::Pedal::Brake, flags: Default::default(), ratio: 0.5 };
+        let frame = cmd.encode().unwrap();
+        let (level, line) = pacmod_line(Direction::Sent, &frame);
+        assert_eq!(level, fg::LogLevel::Info);
+        assert!(line.starts_with(&format!("tx {frame} PedalCmd(")), "{line}");
+        assert!(line.contains("Brake"), "{line}");
+        let unknown = PacmodFrame::new(0x7AB, &[1, 2]).unwrap();
+        let (level, line) = pacmod_line(Direction::Received, &unknown);
+        assert_eq!(level, fg::LogLevel::Warning);
+        assert!(line.starts_with("rx 7AB#0102 not decoded"), "{line}");
     }
 }

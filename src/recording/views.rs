@@ -1,5 +1,6 @@
 //! The views every vehicle's recording has, under `/<role>/`: its pose and transform in the
-//! fleet ENU frame, its GNSS position as a location fix (through the fleet datum), and a log.
+//! fleet ENU frame, its GNSS position as a location fix (through the fleet datum), a log,
+//! and its control commands to the vehicle as log lines.
 
 use glide_messages::Pose2;
 use glide_recorder::foxglove::{self as fg, WellKnown};
@@ -29,6 +30,19 @@ impl Every {
     }
 }
 
+/// A `foxglove.Log` line on `channel`.
+pub(crate) fn line<O: Output>(
+    w: &mut Writer<O>,
+    channel: ChannelId,
+    t_us: u64,
+    level: fg::LogLevel,
+    name: &str,
+    message: String,
+) {
+    let log = fg::Log { timestamp: w.stamp(t_us), level, message, name: name.to_owned(), file: String::new(), line: 0 };
+    w.view(t_us, channel, &log);
+}
+
 /// The fleet datum: latitude, longitude (degrees), altitude (metres).
 pub(crate) type Datum = (f64, f64, f64);
 
@@ -38,6 +52,7 @@ pub(crate) struct VehicleViews {
     transform: ChannelId,
     fix: ChannelId,
     log: ChannelId,
+    commands: ChannelId,
     frame: String,
     datum: Datum,
     pose_every: Every,
@@ -53,6 +68,7 @@ impl VehicleViews {
             transform: rec.channel(WellKnown::FrameTransform.channel(&format!("/{prefix}/transform"))),
             fix: rec.channel(WellKnown::LocationFix.channel(&format!("/{prefix}/fix"))),
             log: rec.channel(WellKnown::Log.channel(&format!("/{prefix}/log"))),
+            commands: rec.channel(WellKnown::Log.channel(&format!("/{prefix}/commands"))),
             frame: prefix.to_owned(),
             datum,
             pose_every: Every::default(),
@@ -69,9 +85,12 @@ impl VehicleViews {
         name: &str,
         message: String,
     ) {
-        let log =
-            fg::Log { timestamp: w.stamp(t_us), level, message, name: name.to_owned(), file: String::new(), line: 0 };
-        w.view(t_us, self.log, &log);
+        line(w, self.log, t_us, level, name, message);
+    }
+
+    /// A control command `name` gave the vehicle at `t_us`, as a log line.
+    pub(crate) fn command<O: Output>(&self, w: &mut Writer<O>, t_us: u64, name: &str, message: String) {
+        line(w, self.commands, t_us, fg::LogLevel::Info, name, message);
     }
 
     /// The vehicle stands at `pose`, `altitude_m` above the datum, at `t_us` (written at

@@ -108,6 +108,19 @@ pub struct AutopilotArgs {
     pub alarms: Option<AlarmBoard>,
     /// Where the vehicle's state goes (the [`PANEL`] panel of `glide status`), if anywhere.
     pub panels: Option<PanelBoard>,
+    /// Who sees every message sent to PX4 (the flight recorder), if anyone.
+    pub sent: Option<SentObserver>,
+}
+
+/// Sees every MAVLink message the bridge sends PX4, decoded, as it is sent; it must not
+/// block.
+#[derive(Clone)]
+pub struct SentObserver(pub Arc<dyn Fn(&MavMessage) + Send + Sync>);
+
+impl std::fmt::Debug for SentObserver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("SentObserver")
+    }
 }
 
 /// The autopilot actor.
@@ -126,6 +139,7 @@ pub struct AutopilotState {
     last_panel_us: Option<u64>,
     was_connected: Option<bool>,
     battery_alarm: Option<ReturnState>,
+    sent: Option<SentObserver>,
 }
 
 impl std::fmt::Debug for AutopilotState {
@@ -204,8 +218,14 @@ pub const PANEL: &str = "autopilot";
 /// How often the panel is refreshed, microseconds.
 pub const PANEL_PERIOD_US: u64 = 500_000;
 
-async fn send_all(conn: &AsyncConnection<MavMessage>, frames: Vec<MAVLinkV2MessageRaw>) {
+async fn send_all(conn: &AsyncConnection<MavMessage>, frames: Vec<MAVLinkV2MessageRaw>, sent: &Option<SentObserver>) {
     for f in frames {
+        if let Some(SentObserver(observe)) = sent {
+            // The core's own encoding decodes; a frame that did not would not be shown.
+            if let Ok(msg) = <MavMessage as mavlink::Message>::parse(MavlinkVersion::V2, f.message_id(), f.payload()) {
+                observe(&msg);
+            }
+        }
         if let Err(e) = conn.send_raw(&MAVLinkMessageRaw::V2(f)).await {
             tracing::debug!(%e, "MAVLink send failed");
         }
@@ -261,6 +281,7 @@ impl Actor for AutopilotActor {
             last_panel_us: None,
             was_connected: None,
             battery_alarm: None,
+            sent: args.sent,
         })
     }
 
@@ -296,7 +317,7 @@ impl Actor for AutopilotActor {
                 Vec::new()
             }
         };
-        send_all(&state.conn, out).await;
+        send_all(&state.conn, out, &state.sent).await;
         Ok(())
     }
 

@@ -3,7 +3,7 @@
 use glide_messages::VehicleId;
 use glide_runtime::supervisor::{ChildSpec, RestartType, StartError};
 
-use crate::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle};
+use crate::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle, SentObserver};
 use crate::config::AutopilotConfig;
 
 /// The child's name in the tree (`uav-scout/autopilot`).
@@ -13,8 +13,14 @@ pub const CHILD_NAME: &str = "autopilot";
 /// outlives restarts (the clock estimate and telemetry history survive) and is what
 /// geolocation and `glide status` read. With `glide run --simulate` the same actor runs; the
 /// config's `connection` then names the simulated PX4 (PX4 SITL listens for offboard APIs on
-/// UDP 14540, the default).
-pub fn child(config: AutopilotConfig, vehicle: VehicleId, handle: AutopilotHandle) -> ChildSpec {
+/// UDP 14540, the default). Every message sent to PX4 is shown to `sent`, if given (the
+/// flight recorder).
+pub fn child(
+    config: AutopilotConfig,
+    vehicle: VehicleId,
+    handle: AutopilotHandle,
+    sent: Option<SentObserver>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         Ok::<_, StartError>((
             AutopilotActor,
@@ -24,6 +30,7 @@ pub fn child(config: AutopilotConfig, vehicle: VehicleId, handle: AutopilotHandl
                 handle: handle.clone(),
                 alarms: Some(ctx.alarms().clone()),
                 panels: Some(ctx.panels().clone()),
+                sent: sent.clone(),
             },
         ))
     })

@@ -7,11 +7,14 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use glide_autopilot::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle, AutopilotMsg};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use glide_autopilot::actor::{AutopilotActor, AutopilotArgs, AutopilotHandle, AutopilotMsg, SentObserver};
 use glide_autopilot::clock::monotonic_us;
 use glide_autopilot::config::{AutopilotConfig, OffboardConfig, SigningSection};
 use glide_autopilot::geodesy::FleetDatum;
-use glide_autopilot::mavlink_common::MavCmd;
+use glide_autopilot::mavlink_common::{MavCmd, MavMessage};
 use glide_autopilot::mission::build::{footprint_m, survey};
 use glide_autopilot::mission::survey::lawnmower;
 use glide_autopilot::mission::MissionConfig;
@@ -103,16 +106,23 @@ async fn start(cfg: AutopilotConfig) -> (ractor::ActorRef<AutopilotMsg>, Autopil
     (actor, handle)
 }
 
+/// [`start`], every message the bridge sends shown to `sent`.
+async fn start_observed(cfg: AutopilotConfig, sent: SentObserver) -> ractor::ActorRef<AutopilotMsg> {
+    let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
+    start_on(cfg, handle, Some(sent)).await.0
+}
+
 /// [`start`], with the panel board the actor publishes the vehicle's state on.
 async fn start_with_panels(cfg: AutopilotConfig) -> (ractor::ActorRef<AutopilotMsg>, AutopilotHandle, PanelBoard) {
     let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
-    start_on(cfg, handle).await
+    start_on(cfg, handle, None).await
 }
 
 /// [`start_with_panels`] on a handle made (and given a mission) beforehand.
 async fn start_on(
     cfg: AutopilotConfig,
     handle: AutopilotHandle,
+    sent: Option<SentObserver>,
 ) -> (ractor::ActorRef<AutopilotMsg>, AutopilotHandle, PanelBoard) {
     let panels = PanelBoard::new();
     let args = AutopilotArgs {
@@ -121,6 +131,7 @@ async fn start_on(
         handle: handle.clone(),
         alarms: None,
         panels: Some(panels.clone()),
+        sent,
     };
     let (actor, _) = Actor::spawn(None, AutopilotActor, args).await.unwrap();
     (actor, handle, panels)
@@ -273,7 +284,15 @@ async fn scout_setpoints_stream_above_2_hz_toward_the_task() {
     let port = free_udp_port();
     let mut cfg = config(port);
     cfg.offboard = OffboardConfig { enabled: true, auto_arm: true, ..Default::default() };
-    let (actor, _handle) = start(cfg).await;
+    // The flight recorder's view of what the bridge sends.
+    let observed = Arc::new(AtomicUsize::new(0));
+    let count = observed.clone();
+    let sent = SentObserver(Arc::new(move |m: &MavMessage| {
+        if matches!(m, MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)) {
+            count.fetch_add(1, Ordering::Relaxed);
+        }
+    }));
+    let actor = start_observed(cfg, sent).await;
     let peer = spawn_peer(port, 7.0, None);
     let target = Point2::new(60.0, 40.0);
     // Keep the task fresh until the peer finishes.
@@ -298,6 +317,8 @@ async fn scout_setpoints_stream_above_2_hz_toward_the_task() {
     let dist = |i: usize| ((at(i, 1) - target.x).powi(2) + (at(i, 2) - target.y).powi(2)).sqrt();
     assert!(dist(last) < dist(first) - 5.0, "setpoints do not approach the task: {} -> {}", dist(first), dist(last));
     assert!(s["offboard"].as_bool().unwrap() && s["armed"].as_bool().unwrap(), "{s}");
+    let observed = observed.load(Ordering::Relaxed);
+    assert!(observed >= sp.len(), "the observer saw {observed} of the {} setpoints the peer received", sp.len());
 }
 
 fn key_file(dir: &std::path::Path, key: &[u8; 32]) -> PathBuf {
@@ -360,7 +381,7 @@ async fn the_survey_reaches_the_peer_item_by_item_in_order_and_is_started() {
     let mission = survey(&field, &mission_cfg, hfov, &FleetDatum::new(&Datum::default())).unwrap();
     let handle = AutopilotHandle::new(cfg.clone(), &Datum::default()).unwrap();
     handle.set_mission(mission.clone());
-    let (actor, _handle, panels) = start_on(cfg, handle).await;
+    let (actor, _handle, panels) = start_on(cfg, handle, None).await;
     let peer = spawn_peer(port, 6.0, None);
     let panel = || panels.snapshot().get(glide_autopilot::actor::PANEL).cloned().unwrap_or_default();
     wait_for("the peer flying the mission, its MISSION_CURRENT in the panel", || {

@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 
 use socketcan::{CanFrame, CanSocket, Socket};
 
-use crate::bus::BusError;
+use crate::bus::{BusError, Direction, FrameObserver};
 use crate::codec::PacmodFrame;
 use crate::core::{DbwInputs, DriveByWire};
 use crate::sim_pacmod::SimPacmod;
@@ -83,6 +83,34 @@ impl BlockingBus for SimPacmod {
     fn send(&mut self, frame: &PacmodFrame, now_us: u64) -> Result<(), BusError> {
         self.handle_frame(frame, now_us);
         Ok(())
+    }
+}
+
+/// A blocking bus whose frames are shown to an observer (the flight recorder) as they pass.
+pub struct ObservedBus<B> {
+    bus: B,
+    observer: FrameObserver<PacmodFrame>,
+}
+
+impl<B> ObservedBus<B> {
+    /// `bus`, its frames shown to `observer`.
+    pub fn new(bus: B, observer: FrameObserver<PacmodFrame>) -> Self {
+        Self { bus, observer }
+    }
+}
+
+impl<B: BlockingBus> BlockingBus for ObservedBus<B> {
+    fn drain(&mut self, now_us: u64) -> Vec<PacmodFrame> {
+        let frames = self.bus.drain(now_us);
+        for f in &frames {
+            (self.observer)(Direction::Received, f);
+        }
+        frames
+    }
+
+    fn send(&mut self, frame: &PacmodFrame, now_us: u64) -> Result<(), BusError> {
+        (self.observer)(Direction::Sent, frame);
+        self.bus.send(frame, now_us)
     }
 }
 

@@ -268,3 +268,36 @@ fn brake_hold_takes_over_an_enabled_pacmod_and_brakes() {
     assert!(a.enabled && a.brake == 0.7 && a.accel == 0.0, "{a:?}");
     assert_eq!(hold.core().status().hold, Some(HoldReason::SafeState));
 }
+
+#[test]
+fn an_observed_brake_hold_shows_the_observer_every_frame_it_sends_and_receives() {
+    use glide_drive_by_wire::bus::{Direction, FrameObserver};
+    use glide_drive_by_wire::codec::{self, Message, PacmodFrame, Pedal};
+    use glide_drive_by_wire::safe_state::{BrakeHold, ObservedBus};
+    use std::sync::{Arc, Mutex};
+
+    let mut rig = Rig::new(SimPacmodScript::default());
+    rig.engage(Some(cmd(1.0, 0.0)));
+    rig.steps(10, Some(cmd(1.0, 0.0)));
+    let core = glide_drive_by_wire::core::DriveByWire::resume(
+        glide_drive_by_wire::DriveByWireConfig::default(),
+        glide_params::UgvParams::default(),
+        rig.core.firmware().expect("firmware"),
+    );
+    let seen: Arc<Mutex<Vec<(Direction, PacmodFrame)>>> = Arc::default();
+    let log = seen.clone();
+    let observer: FrameObserver<PacmodFrame> = Arc::new(move |d, f| log.lock().unwrap().push((d, *f)));
+    let mut hold = BrakeHold::new(ObservedBus::new(rig.sim.clone(), observer), core);
+    let (mut now, mut sent) = (rig.now_us, 0);
+    for _ in 0..30 {
+        now += support::PERIOD_US;
+        sent += hold.period(now);
+    }
+    let seen = seen.lock().unwrap();
+    let of = |d: Direction| seen.iter().filter(move |(w, _)| *w == d).map(|(_, f)| f);
+    assert_eq!(of(Direction::Sent).count(), sent, "every frame sent was shown");
+    assert!(of(Direction::Received).count() > 0, "PACMOD's reports were shown");
+    let braking = of(Direction::Sent)
+        .any(|f| matches!(codec::decode(f), Ok(Message::PedalCmd(c)) if c.pedal == Pedal::Brake && c.ratio == 0.7));
+    assert!(braking, "the hold's brake command was shown");
+}

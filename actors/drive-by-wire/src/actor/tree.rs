@@ -13,9 +13,10 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use crate::actor::{DbwActorMsg, DriveByWireActor, DriveByWireArgs, FirmwareMemory, SafeStateProbe};
-use crate::bus::{open_bus, BusError, DbwBus, LoggedBus, VehicleBus};
+use crate::bus::{open_bus, BusError, DbwBus, FrameObserver, LoggedBus, VehicleBus};
 use crate::codec::PacmodFrame;
-use crate::safe_state::{BlockingBus, BrakeHold};
+use crate::core::DriveByWire;
+use crate::safe_state::{BlockingBus, BlockingSocketCan, BrakeHold, ObservedBus};
 use crate::sim_pacmod::{SimPacmod, SimPacmodBus, SimPacmodScript};
 use crate::DriveByWireConfig;
 use glide_runtime::config::UgvParams;
@@ -84,24 +85,40 @@ fn open_log(cfg: &DriveByWireConfig) -> io::Result<Box<dyn Write + Send>> {
     })
 }
 
-/// The bus of one incarnation.
-fn bus_for(cfg: &DriveByWireConfig, hardware: Hardware, sim: &Option<SharedPacmod>) -> Result<VehicleBus, String> {
-    match (hardware, sim) {
+/// The bus of one incarnation, its frames shown to `frames` if given.
+fn bus_for(
+    cfg: &DriveByWireConfig,
+    hardware: Hardware,
+    sim: &Option<SharedPacmod>,
+    frames: &Option<FrameObserver<PacmodFrame>>,
+) -> Result<VehicleBus, String> {
+    let bus = match (hardware, sim) {
         (Hardware::Simulated, Some(sim)) => {
             let log = open_log(cfg).map_err(|e| format!("candump log: {e}"))?;
-            Ok(LoggedBus::new(DbwBus::Simulated(sim.bus()), log))
+            LoggedBus::new(DbwBus::Simulated(sim.bus()), log)
         }
-        (Hardware::Simulated, None) => Err("simulated hardware without a simulated PACMOD".into()),
-        (Hardware::Real, _) => open_bus(cfg, None).map_err(|e| e.to_string()),
-    }
+        (Hardware::Simulated, None) => return Err("simulated hardware without a simulated PACMOD".into()),
+        (Hardware::Real, _) => open_bus(cfg, None).map_err(|e| e.to_string())?,
+    };
+    Ok(match frames {
+        Some(observer) => bus.observed(observer.clone()),
+        None => bus,
+    })
 }
 
 /// The drive-by-wire child: permanent, no backoff, 3 restarts per second at most (a bus
 /// that cannot be opened then escalates to the root, whose safe state brakes on its own
-/// connection).
-pub fn child(cfg: DriveByWireConfig, ugv: UgvParams, memory: FirmwareMemory, sim: Option<SharedPacmod>) -> ChildSpec {
+/// connection). Every PACMOD frame the actor sends or receives is shown to `frames`, if
+/// given (the flight recorder).
+pub fn child(
+    cfg: DriveByWireConfig,
+    ugv: UgvParams,
+    memory: FirmwareMemory,
+    sim: Option<SharedPacmod>,
+    frames: Option<FrameObserver<PacmodFrame>>,
+) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
-        let bus = bus_for(&cfg, ctx.hardware(), &sim).map_err(StartError::Factory)?;
+        let bus = bus_for(&cfg, ctx.hardware(), &sim, &frames).map_err(StartError::Factory)?;
         let core = memory.core(cfg.clone(), ugv.clone());
         let view = ctx.tree().clone();
         let safe_state: SafeStateProbe = Arc::new(move || view.mode() == TreeMode::SafeState);
@@ -128,13 +145,28 @@ pub struct UgvBrakeHold {
     ugv: UgvParams,
     memory: FirmwareMemory,
     sim: Option<SharedPacmod>,
+    frames: Option<FrameObserver<PacmodFrame>>,
 }
 
 impl UgvBrakeHold {
     /// The hold for this vehicle: on `sim` when simulated, else on the configured SocketCAN
     /// interface.
     pub fn new(cfg: DriveByWireConfig, ugv: UgvParams, memory: FirmwareMemory, sim: Option<SharedPacmod>) -> Self {
-        Self { cfg, ugv, memory, sim }
+        Self { cfg, ugv, memory, sim, frames: None }
+    }
+
+    /// The same hold, showing every frame it sends and receives to `frames`.
+    pub fn observed(mut self, frames: Option<FrameObserver<PacmodFrame>>) -> Self {
+        self.frames = frames;
+        self
+    }
+
+    /// Hold over `bus` until the operator's reset.
+    fn run<B: BlockingBus>(&self, bus: B, core: DriveByWire, reset: &OperatorReset) {
+        match &self.frames {
+            Some(o) => BrakeHold::new(ObservedBus::new(bus, o.clone()), core).run(|p| reset.wait_timeout(p)),
+            None => BrakeHold::new(bus, core).run(|p| reset.wait_timeout(p)),
+        }
     }
 }
 
@@ -146,9 +178,9 @@ impl SafeState for UgvBrakeHold {
     fn hold(&self, reset: &OperatorReset) {
         let core = self.memory.core(self.cfg.clone(), self.ugv.clone());
         match &self.sim {
-            Some(sim) => BrakeHold::new(SharedPacmodBlocking(sim.clone()), core).run(|p| reset.wait_timeout(p)),
-            None => match BrakeHold::open_socketcan(core) {
-                Ok(mut hold) => hold.run(|p| reset.wait_timeout(p)),
+            Some(sim) => self.run(SharedPacmodBlocking(sim.clone()), core, reset),
+            None => match BlockingSocketCan::open(&core.config().interface) {
+                Ok(bus) => self.run(bus, core, reset),
                 Err(e) => {
                     // Nothing to brake with: PACMOD reverts to manual within 100 ms.
                     tracing::error!(error = %e, "brake hold: no CAN bus; PACMOD reverts to manual");
@@ -194,6 +226,7 @@ mod tests {
             UgvParams::default(),
             FirmwareMemory::default(),
             Some(sim.clone()),
+            None,
         ));
         let tree =
             SupervisionTree::new("ugv", spec, Arc::new(SafeStateSet::new(Vec::new())), Hardware::Simulated).unwrap();

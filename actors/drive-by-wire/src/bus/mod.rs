@@ -3,8 +3,8 @@
 //! `embedded_can` has no async traits, so [`CanBus`] is ours: an async send / receive over
 //! any [`embedded_can::Frame`]. [`SocketCanBus`] is the real one (SocketCAN through tokio,
 //! with bus-off detection and recovery); [`crate::sim_pacmod::SimPacmodBus`] is the
-//! simulator's. [`LoggedBus`] wraps either and writes every frame to a [`CandumpWriter`]
-//! (`candump -L` format); [`replay`] reads such a log back through the decoder.
+//! simulator's. [`LoggedBus`] wraps either, writes every frame to a [`CandumpWriter`]
+//! (`candump -L` format) and shows it to a [`FrameObserver`] if given; [`replay`] reads such a log back through the decoder.
 
 mod candump;
 mod logged;
@@ -14,7 +14,7 @@ mod socket;
 mod vehicle;
 
 pub use candump::{replay, CandumpWriter, ReplayError, ReplayedFrame};
-pub use logged::LoggedBus;
+pub use logged::{Direction, FrameObserver, LoggedBus};
 #[cfg(feature = "shell")]
 pub use socket::SocketCanBus;
 #[cfg(feature = "shell")]
