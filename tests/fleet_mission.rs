@@ -199,6 +199,10 @@ fn with_faults_injected_the_fleet_still_reaches_the_victim_and_loses_nothing() {
     // A killed scout's last reports may be lost with its process (sent, never committed);
     // none reaches the ground vehicle twice.
     assert!(s["obstacles_received"].as_u64().unwrap() <= s["obstacles_sent"].as_u64().unwrap(), "{s}");
+    // While the scout's companion was down, its PX4 left OFFBOARD by its own failsafe; the
+    // restarted companion took it back (the scout holds in PX4 Loiter at the stop, below).
+    let launcher = std::fs::read_to_string(out.with_extension("err")).unwrap_or_default();
+    assert!(launcher.contains("offboard setpoints lost"), "the scout's PX4 took its offboard-loss failsafe");
     assert_held_and_stopped(&s, &out);
 }
 

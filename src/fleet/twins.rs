@@ -3,7 +3,9 @@
 //! multirotor model) and its rendered camera (into the vehicle's iceoryx2 camera service),
 //! both from the vehicle's own config. The vehicle process reaches them exactly as it
 //! reaches PX4 SITL and a camera driver, so killing it leaves the aircraft flying: PX4 keeps
-//! its mission, or holds the last offboard setpoint.
+//! its mission, or, in OFFBOARD, takes its offboard-loss failsafe once the setpoints have
+//! stopped for COM_OF_LOSS_T (COM_OBL_RC_ACT: by default Position mode, holding where it is)
+//! until the restarted companion streams setpoints and asks for OFFBOARD again.
 
 use std::sync::Arc;
 

@@ -12,7 +12,10 @@
 //! the mission as the pose reaches each item; in AUTO.RTL and AUTO.LAND it flies home and
 //! lands (`sim_return`), and disarms on the ground. Its battery (`sim_battery`) drains with
 //! the time between telemetry rounds; at BAT_CRIT_THR it returns to launch by itself, at
-//! BAT_EMERGEN_THR it lands, as PX4's battery failsafe does. Flying the vehicle toward
+//! BAT_EMERGEN_THR it lands, as PX4's battery failsafe does. In OFFBOARD, setpoints that
+//! stop for COM_OF_LOSS_T trigger PX4's offboard-loss failsafe, the mode COM_OBL_RC_ACT
+//! names ([`offboard_loss_mode`]); OFFBOARD is granted only while setpoints stream (the
+//! newest within COM_OF_LOSS_T). Flying the vehicle toward
 //! [`SimPx4::flight_setpoint_enu_m`] is the simulator's vehicle model, not this endpoint's.
 
 use mavlink::dialects::common::{
@@ -49,6 +52,24 @@ const MISSION_CURRENT_PERIOD_US: u64 = 500_000;
 const BATTERY_PERIOD_US: u64 = 1_000_000;
 /// Steps of the battery longer than this are cut (a stalled simulator is not a discharge).
 const MAX_BATTERY_STEP_US: u64 = 1_000_000;
+/// PX4's COM_OF_LOSS_T default, seconds: what the offboard-loss timeout is when the
+/// configuration leaves the parameter unanswered.
+const DEFAULT_OF_LOSS_T_S: f32 = 1.0;
+
+/// What PX4 does on offboard loss, by COM_OBL_RC_ACT (PX4 1.14: 0 Position, 1 Altitude,
+/// 2 Stabilized, 3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Disarm). With no pilot sticks in
+/// the simulation, Position, Altitude and Stabilized all hold where the vehicle is (as
+/// [`Px4Mode::Position`]); `None`: disarm (Terminate and Disarm). An unknown value is
+/// Position, PX4's default.
+pub fn offboard_loss_mode(com_obl_rc_act: i32) -> Option<Px4Mode> {
+    match com_obl_rc_act {
+        3 => Some(Px4Mode::Return),
+        4 => Some(Px4Mode::Land),
+        5 => Some(Px4Mode::Loiter),
+        6 | 7 => None,
+        _ => Some(Px4Mode::Position),
+    }
+}
 
 /// The simulated PX4's flight mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,6 +175,10 @@ pub struct SimPx4 {
     last_mission_current_us: Option<u64>,
     setpoint_ned_m: Option<Vector3<f64>>,
     setpoints_received: u64,
+    /// When the newest setpoint arrived, companion µs.
+    last_setpoint_us: Option<u64>,
+    /// Offboard losses the failsafe acted on.
+    offboard_losses: u32,
     sequence: u8,
     gnss: GnssError,
     battery: SimBattery,
@@ -189,6 +214,8 @@ impl SimPx4 {
             last_mission_current_us: None,
             setpoint_ned_m: None,
             setpoints_received: 0,
+            last_setpoint_us: None,
+            offboard_losses: 0,
             sequence: 0,
             gnss,
             battery,
@@ -277,6 +304,20 @@ impl SimPx4 {
         self.setpoints_received
     }
 
+    /// Times the offboard-loss failsafe took the vehicle out of OFFBOARD.
+    pub fn offboard_losses(&self) -> u32 {
+        self.offboard_losses
+    }
+
+    fn offboard_loss_timeout_us(&self) -> u64 {
+        (f64::from(self.cfg.com_of_loss_t_s.unwrap_or(DEFAULT_OF_LOSS_T_S)) * 1e6) as u64
+    }
+
+    /// Setpoints stream: the newest arrived within COM_OF_LOSS_T of `now_us`.
+    fn setpoints_fresh(&self, now_us: u64) -> bool {
+        self.last_setpoint_us.is_some_and(|t| now_us.saturating_sub(t) <= self.offboard_loss_timeout_us())
+    }
+
     /// The newest setpoint in PX4 local NED.
     pub fn setpoint_local_ned_m(&self) -> Option<Vector3<f64>> {
         self.setpoint_ned_m
@@ -318,11 +359,12 @@ impl SimPx4 {
             MavMessage::SET_POSITION_TARGET_LOCAL_NED(sp) => {
                 self.setpoint_ned_m = Some(Vector3::new(f64::from(sp.x), f64::from(sp.y), f64::from(sp.z)));
                 self.setpoints_received += 1;
+                self.last_setpoint_us = Some(now_us);
                 None
             }
             MavMessage::COMMAND_LONG(c) => {
                 let result = match c.command {
-                    MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32, c.param3 as u32),
+                    MavCmd::MAV_CMD_DO_SET_MODE => self.set_mode(c.param2 as u32, c.param3 as u32, now_us),
                     MavCmd::MAV_CMD_COMPONENT_ARM_DISARM => {
                         self.armed = c.param1 > 0.5;
                         MavResult::MAV_RESULT_ACCEPTED
@@ -358,9 +400,9 @@ impl SimPx4 {
 
     /// DO_SET_MODE to PX4 main mode `main`, sub-mode `sub`. PX4 refuses OFFBOARD unless
     /// setpoints are streaming and AUTO.MISSION without a mission.
-    fn set_mode(&mut self, main: u32, sub: u32) -> MavResult {
+    fn set_mode(&mut self, main: u32, sub: u32, now_us: u64) -> MavResult {
         let mode = match (main, sub) {
-            (PX4_MAIN_MODE_OFFBOARD, _) if self.setpoint_ned_m.is_some() => Px4Mode::Offboard,
+            (PX4_MAIN_MODE_OFFBOARD, _) if self.setpoints_fresh(now_us) => Px4Mode::Offboard,
             (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_MISSION) if !self.mission.items().is_empty() => Px4Mode::Mission,
             (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_LOITER) => Px4Mode::Loiter,
             (PX4_MAIN_MODE_AUTO, PX4_AUTO_SUB_MODE_RTL) => return self.enter(Px4Mode::Return),
@@ -391,11 +433,27 @@ impl SimPx4 {
         MavResult::MAV_RESULT_ACCEPTED
     }
 
-    /// Time passes to `now_us`: the battery drains for the time since the last round; the
+    /// Time passes to `now_us`: in OFFBOARD with setpoints stopped for COM_OF_LOSS_T, the
+    /// offboard-loss failsafe acts; the battery drains for the time since the last round; the
     /// battery failsafe acts on a level worse than it acted on before (critical: AUTO.RTL
     /// unless already returning or landing; emergency: AUTO.LAND); on the ground after a
     /// return or landing it disarms.
     fn step_time(&mut self, now_us: u64) {
+        if self.armed && self.mode == Px4Mode::Offboard && !self.setpoints_fresh(now_us) {
+            self.offboard_losses += 1;
+            let action = offboard_loss_mode(self.cfg.com_obl_rc_act.unwrap_or(0));
+            tracing::warn!(?action, "simulated PX4: offboard setpoints lost (COM_OF_LOSS_T): failsafe");
+            match action {
+                Some(mode @ (Px4Mode::Return | Px4Mode::Land)) => {
+                    self.enter(mode);
+                }
+                Some(mode) => self.mode = mode,
+                None => {
+                    self.armed = false;
+                    self.mode = Px4Mode::Position;
+                }
+            }
+        }
         let dt_us = self.last_step_us.map_or(0, |t| now_us.saturating_sub(t).min(MAX_BATTERY_STEP_US));
         self.last_step_us = Some(now_us);
         self.battery.step(dt_us as f64 * 1e-6, self.armed, self.pose.velocity_enu_mps.norm());
@@ -626,6 +684,57 @@ mod tests {
                 _ => None,
             }
         })
+    }
+
+    /// A SET_POSITION_TARGET_LOCAL_NED from the companion at `now`.
+    fn setpoint(px4: &mut SimPx4, now: u64) {
+        let msg = crate::bridge::setpoint_message(1, 1, Vector3::new(0.0, 0.0, -10.0), now);
+        let bytes = codec::encode_bytes(MavHeader { system_id: 1, component_id: 191, sequence: 0 }, &msg, None);
+        px4.receive(&bytes, now);
+    }
+
+    /// Armed in OFFBOARD at `t` (setpoints streaming from `t - 0.5 s`).
+    fn offboard_at(cfg: SimPx4Config, t: u64) -> SimPx4 {
+        let mut px4 = SimPx4::new(cfg, None);
+        setpoint(&mut px4, t - 500_000);
+        let arm = MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
+        assert_eq!(command(&mut px4, arm, [1.0, 0.0, 0.0], t), Some(MavResult::MAV_RESULT_ACCEPTED));
+        let offboard = [1.0, PX4_MAIN_MODE_OFFBOARD as f32, 0.0];
+        assert_eq!(command(&mut px4, MavCmd::MAV_CMD_DO_SET_MODE, offboard, t), Some(MavResult::MAV_RESULT_ACCEPTED));
+        assert!(px4.offboard());
+        px4
+    }
+
+    #[test]
+    fn setpoints_stopped_for_com_of_loss_t_take_px4_out_of_offboard_as_com_obl_rc_act_says() {
+        let t = 10_000_000;
+        // Default COM_OBL_RC_ACT 0: Position mode, which holds with no sticks.
+        let mut px4 = offboard_at(SimPx4Config::default(), t);
+        px4.telemetry(t + 400_000);
+        assert!(px4.offboard(), "0.9 s after the last setpoint is within COM_OF_LOSS_T (1 s)");
+        setpoint(&mut px4, t + 450_000);
+        px4.telemetry(t + 1_400_000);
+        assert!(px4.offboard(), "a setpoint restarted the timeout");
+        px4.telemetry(t + 1_500_000);
+        assert_eq!((px4.mode(), px4.offboard_losses()), (Px4Mode::Position, 1));
+        assert!(px4.armed() && px4.flight_setpoint_enu_m().is_none(), "it holds where it is");
+        // OFFBOARD is refused until setpoints stream again.
+        let offboard = [1.0, PX4_MAIN_MODE_OFFBOARD as f32, 0.0];
+        let t2 = t + 2_000_000;
+        assert_eq!(command(&mut px4, MavCmd::MAV_CMD_DO_SET_MODE, offboard, t2), Some(MavResult::MAV_RESULT_DENIED));
+        setpoint(&mut px4, t2);
+        assert_eq!(command(&mut px4, MavCmd::MAV_CMD_DO_SET_MODE, offboard, t2), Some(MavResult::MAV_RESULT_ACCEPTED));
+
+        // COM_OBL_RC_ACT 3 returns to launch; 5 holds (AUTO.LOITER); 7 disarms.
+        for (act, mode, armed) in
+            [(3, Px4Mode::Return, true), (5, Px4Mode::Loiter, true), (7, Px4Mode::Position, false)]
+        {
+            let cfg = SimPx4Config { com_obl_rc_act: Some(act), com_of_loss_t_s: Some(0.5), ..Default::default() };
+            let mut px4 = offboard_at(cfg, t);
+            px4.telemetry(t + 100_000);
+            assert_eq!((px4.mode(), px4.armed()), (mode, armed), "COM_OBL_RC_ACT {act}");
+        }
+        assert_eq!(offboard_loss_mode(42), Some(Px4Mode::Position));
     }
 
     #[test]
