@@ -191,6 +191,9 @@ pub struct SimConfig {
     /// points reach only the emergency brake) and the judge counts them; indices past the
     /// list name nothing.
     pub unmapped_obstacles: Vec<usize>,
+    /// The scout's flight battery and its simulated PX4's battery failsafe (full, 10 Ah,
+    /// by default: enough for any mission here).
+    pub scout_battery: glide_autopilot::sim::SimBatteryConfig,
 }
 
 impl Default for SimConfig {
@@ -217,6 +220,7 @@ impl Default for SimConfig {
             permute_seed: None,
             field: FieldPerception::default(),
             unmapped_obstacles: Vec::new(),
+            scout_battery: glide_autopilot::sim::SimBatteryConfig::default(),
         }
     }
 }
@@ -236,6 +240,7 @@ impl Validate for SimConfig {
         v.range("obstacle_box_min_m", self.obstacle_box_min_m, 0.05, 100.0);
         v.range("footprint_rate_hz", self.footprint_rate_hz, 0.1, 60.0);
         v.section("field", &self.field);
+        v.section("scout_battery", &self.scout_battery);
     }
 }
 

@@ -4,7 +4,8 @@
 //! camera, whose obstacle boxes ([`crate::aerial_detector`], from the true pose) go through
 //! the vehicle's own geolocation core ([`glide_geolocation::Geolocator`], with the pose
 //! from the bridge's telemetry) into obstacle reports and observed footprints; its end of
-//! the fleet link.
+//! the fleet link. The airframe flies where PX4 flies: the offboard setpoints, or PX4's own
+//! return to launch or landing (its battery failsafe, or the companion's return command).
 
 use std::collections::VecDeque;
 
@@ -100,7 +101,9 @@ impl ScoutStack {
             vec![[-margin, -margin], [w + margin, -margin], [w + margin, h + margin], [-margin, h + margin]];
         let datum = Datum::default();
         let origin = Vector3::new(at.x, at.y, 0.0);
-        let px4 = SimPx4::new(SimPx4Config { datum, local_origin_enu_m: origin, ..SimPx4Config::default() }, None);
+        let battery = cfg.scout_battery.clone();
+        let px4 =
+            SimPx4::new(SimPx4Config { datum, local_origin_enu_m: origin, battery, ..SimPx4Config::default() }, None);
         let bridge = AutopilotCore::new(ap, &datum, None);
         let link = hub.endpoint(id);
         let inbox = link.subscribe();
@@ -164,11 +167,9 @@ impl ScoutStack {
                 let _ = self.bridge.handle_bytes(&reply, now_us);
             }
         }
+        // Where PX4 flies: the offboard setpoint, or its own return or landing; else it holds.
         let hold = [self.model.position[0], self.model.position[1], self.model.position[2]];
-        let setpoint = match self.px4.setpoint_enu_m() {
-            Some(sp) if self.px4.armed() && self.px4.offboard() => [sp.x, sp.y, sp.z],
-            _ => hold,
-        };
+        let setpoint = self.px4.flight_setpoint_enu_m().map_or(hold, |sp| [sp.x, sp.y, sp.z]);
         self.model.step(dt_s, setpoint);
         self.publish_pose();
         if now_us >= self.next_telemetry_us {
@@ -267,6 +268,11 @@ impl ScoutStack {
     /// Setpoints the simulated PX4 received.
     pub fn setpoints_received(&self) -> u64 {
         self.px4.setpoints_received()
+    }
+
+    /// The simulated PX4 (its mode, battery, arming).
+    pub fn px4(&self) -> &SimPx4 {
+        &self.px4
     }
 }
 
