@@ -1,5 +1,5 @@
 //! Stamps the binary with the commit it was built from (`GLIDE_COMMIT`), "unknown" outside a
-//! git checkout.
+//! git checkout, and with the target triple it was built for (`GLIDE_TARGET`).
 
 use std::process::Command;
 
@@ -14,6 +14,8 @@ fn main() {
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "unknown".to_owned());
     println!("cargo:rustc-env=GLIDE_COMMIT={commit}");
+    let target = std::env::var("TARGET").unwrap_or_else(|_| "unknown".to_owned());
+    println!("cargo:rustc-env=GLIDE_TARGET={target}");
     // A new commit moves HEAD: the branch ref it names (a file, or a line of packed-refs),
     // or HEAD itself when detached.
     let mut watched = vec!["../.git/HEAD".to_owned(), "../.git/packed-refs".to_owned()];

@@ -60,6 +60,32 @@ with open(sys.argv[1], "rb") as f:
 print(json.dumps({"channels": channels, "metadata": meta, "grid_columns": grid["column_count"]}))
 "#;
 
+/// Copy a recording as if made on another target: its `glide.build` record's `target` is
+/// `aarch64-unknown-linux-gnu`; everything else as it was, in file order.
+const AS_IF_AARCH64: &str = r#"
+import sys
+from mcap.reader import make_reader
+from mcap.writer import Writer, CompressionType
+with open(sys.argv[1], "rb") as f, open(sys.argv[2], "wb") as g:
+    reader = make_reader(f)
+    summary = reader.get_summary()
+    w = Writer(g, compression=CompressionType.ZSTD)
+    w.start()
+    for m in reader.iter_metadata():
+        meta = dict(m.metadata)
+        if m.name == "glide.build":
+            meta["target"] = "aarch64-unknown-linux-gnu"
+        w.add_metadata(m.name, meta)
+    schemas = {sid: w.register_schema(s.name, s.encoding, s.data) for sid, s in summary.schemas.items()}
+    channels = {
+        cid: w.register_channel(c.topic, c.message_encoding, schemas.get(c.schema_id, 0), dict(c.metadata))
+        for cid, c in summary.channels.items()
+    }
+    for _, c, m in reader.iter_messages(log_time_order=False):
+        w.add_message(channels[c.id], m.log_time, m.data, m.publish_time, m.sequence)
+    w.finish()
+"#;
+
 #[test]
 fn a_sim_recording_opens_with_pythons_mcap_reader_and_replays_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
@@ -104,7 +130,19 @@ fn a_sim_recording_opens_with_pythons_mcap_reader_and_replays_bit_for_bit() {
         assert!(meta["glide.vehicle"]["config"].as_str().is_some_and(|s| s.contains("[planner]")), "{meta}");
         assert!(meta["glide.datum"]["latitude_deg"].as_str().is_some(), "{meta}");
         assert_eq!(meta["glide.clock"]["epoch_utc_ns"], "1735689600000000000");
+        assert!(meta["glide.build"]["target"].as_str().is_some_and(|s| s.contains("-")), "{meta}");
         assert!(v["grid_columns"].as_u64().unwrap() > 0);
+
+        // (e) The same recording as if made on an aarch64 vehicle: replayed here within the
+        // cross-target tolerances, and still identical.
+        let other = dir.path().join("aarch64.mcap");
+        let out = Command::new(python()).args(["-c", AS_IF_AARCH64]).arg(&path).arg(&other).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = glide().arg("replay").arg(&other).output().unwrap();
+        let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "stdout: {stdout}\nstderr: {stderr}");
+        assert!(stderr.contains("recorded on aarch64-unknown-linux-gnu"), "{stderr}");
+        assert!(stdout.contains(": identical within tolerances"), "{stdout}");
     } else {
         eprintln!("skipping the Python reader: {} lacks `mcap` (run scripts/setup)", python().display());
     }
@@ -118,12 +156,16 @@ fn a_sim_recording_opens_with_pythons_mcap_reader_and_replays_bit_for_bit() {
     assert!(inputs > 1000, "{stdout}");
     assert!(stdout.contains("of 11 cores") || stdout.contains("of 10 cores"), "{stdout}");
 
-    // A changed heading weight: the first plan that differs is reported.
-    let out = glide().arg("replay").arg(&path).args(["--set", "planner.lambda=3"]).output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(1), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("divergence") && stdout.contains("core      Planner"), "{stdout}");
-    assert!(stdout.contains("expected  Plan") && stdout.contains("got       Plan"), "{stdout}");
+    // A changed heading weight: the first plan that differs is reported, bit for bit and
+    // within the cross-target tolerances alike (a decision that went another way).
+    for tolerance in [&[][..], &["--within-tolerance"]] {
+        let out =
+            glide().arg("replay").arg(&path).args(["--set", "planner.lambda=3"]).args(tolerance).output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(1), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(stdout.contains("divergence") && stdout.contains("core      Planner"), "{stdout}");
+        assert!(stdout.contains("expected  Plan") && stdout.contains("got       Plan"), "{stdout}");
+    }
 
     // A setting that does not exist is refused, not ignored.
     let out = glide().arg("replay").arg(&path).args(["--set", "planner.lamda=3"]).output().unwrap();

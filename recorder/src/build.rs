@@ -8,3 +8,10 @@ pub const COMMIT: &str = match option_env!("GLIDE_COMMIT") {
     Some(c) => c,
     None => "unknown",
 };
+
+/// The target triple it was built for (`x86_64-unknown-linux-gnu`): a recording replays bit
+/// for bit on its own target, and within tolerances on another (libm differs).
+pub const TARGET: &str = match option_env!("GLIDE_TARGET") {
+    Some(t) => t,
+    None => "unknown",
+};

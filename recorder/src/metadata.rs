@@ -9,7 +9,7 @@ pub struct FileMetadata {
     records: Vec<(String, BTreeMap<String, String>)>,
 }
 
-/// The metadata record naming the binary: `version`, `commit`.
+/// The metadata record naming the binary: `version`, `commit`, `target` (the triple).
 pub const BUILD: &str = "glide.build";
 /// The metadata record of the vehicle: `name`, `role`, `config` (the vehicle file's text).
 pub const VEHICLE: &str = "glide.vehicle";
@@ -26,9 +26,10 @@ pub const NOT_REPLAYABLE: &str = "glide.not_replayable";
 pub const SLICE: &str = "glide.slice";
 
 impl FileMetadata {
-    /// Only the [`BUILD`] record (this binary's version and commit).
+    /// Only the [`BUILD`] record (this binary's version, commit and target).
     pub fn new() -> Self {
-        let build = [("version", crate::build::VERSION), ("commit", crate::build::COMMIT)];
+        let build =
+            [("version", crate::build::VERSION), ("commit", crate::build::COMMIT), ("target", crate::build::TARGET)];
         Self::default().record(BUILD, build)
     }
 

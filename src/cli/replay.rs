@@ -6,12 +6,17 @@
 //! A live vehicle's recording also says when each actor started or restarted
 //! (`/ugv/core/starts`): that core starts afresh there, as the actor's did.
 //!
+//! A recording made on another target (its `glide.build` record's `target`) is compared
+//! within the cross-target tolerances instead ([`tolerance`]), as `--within-tolerance` asks
+//! for on any recording.
+//!
 //! A recording whose first core input after the setup is a keyframe (a slice that
 //! `--extract FROM..TO` wrote, [`extract`]) is replayed from that keyframe's state. Every
 //! later keyframe is checked against the replayed cores' state (the wiring's and the
 //! sinks' are left out: replay routes nothing and the mission empties the outbox).
 
 mod extract;
+mod tolerance;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,6 +30,7 @@ use glide_sim::replay::CoreReplay;
 
 use crate::recording::ugv::{node_topic, KEYFRAME_TOPIC, SETUP_TOPIC, STARTS_TOPIC};
 use extract::MissionSpan;
+use tolerance::Tolerance;
 
 /// Arguments of `glide replay`.
 #[derive(Debug, clap::Args)]
@@ -44,6 +50,10 @@ pub(crate) struct Args {
     /// Where `--extract` writes the slice (default: beside FILE, `<name>-<FROM>s-<TO>s.mcap`).
     #[arg(long, value_name = "PATH", requires = "extract")]
     out: Option<PathBuf>,
+    /// Compare floating-point numbers within the cross-target tolerances (|Δ| ≤ 1e-6 +
+    /// 1e-9·|x|), as for a recording made on another target, instead of bit for bit.
+    #[arg(long, conflicts_with = "extract")]
+    within_tolerance: bool,
 }
 
 /// Exit status of an unreadable recording or a bad `--set`.
@@ -94,7 +104,22 @@ pub(crate) fn main(args: Args) -> ExitCode {
             return ExitCode::from(UNUSABLE);
         }
     }
-    match replay(&recording, &setup) {
+    let recorded_on = recording.metadata(metadata::BUILD).and_then(|b| b.get("target")).cloned();
+    let tolerance = match &recorded_on {
+        Some(target) if target.as_str() != glide_recorder::build::TARGET => {
+            let t = Tolerance::CROSS_TARGET;
+            eprintln!(
+                "note: recorded on {target}, replayed on {}: numbers are compared within |Δ| ≤ {:e} + {:e}·|x| \
+                 (libm differs across targets)",
+                glide_recorder::build::TARGET,
+                t.abs,
+                t.rel
+            );
+            Some(t)
+        }
+        _ => args.within_tolerance.then_some(Tolerance::CROSS_TARGET),
+    };
+    match replay(&recording, &setup, tolerance) {
         Ok(Outcome::Identical { inputs, cores, from_us, keyframes, restarts }) => {
             let from = from_us.map_or_else(String::new, |t| format!(" from the keyframe at {:.3} s", t as f64 * 1e-6));
             let restarts = match restarts {
@@ -102,8 +127,10 @@ pub(crate) fn main(args: Args) -> ExitCode {
                 1 => ", 1 core restart".to_owned(),
                 n => format!(", {n} core restarts"),
             };
+            let within = if tolerance.is_some() { " within tolerances" } else { "" };
             println!(
-                "replayed {inputs} inputs of {cores} cores{from}: identical ({keyframes} keyframes matched{restarts})"
+                "replayed {inputs} inputs of {cores} cores{from}: identical{within} ({keyframes} keyframes \
+                 matched{restarts})"
             );
             ExitCode::SUCCESS
         }
@@ -200,8 +227,9 @@ struct Divergence {
     first_difference: Option<String>,
 }
 
-/// Step each core on its recorded inputs, in recorded order, and compare its outputs.
-fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
+/// Step each core on its recorded inputs, in recorded order, and compare its outputs: bit
+/// for bit, or within `tolerance`.
+fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>) -> Result<Outcome, String> {
     let mut cores = CoreReplay::new(setup).map_err(|e| e.to_string())?;
     let topics: Vec<(usize, UgvNode)> =
         UgvNode::ALL.iter().filter_map(|&n| recording.channel(&node_topic(n)).map(|c| (c, n))).collect();
@@ -220,7 +248,7 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
                 from_us = Some(kf.t_us);
                 cores = CoreReplay::from_keyframe(setup, kf).map_err(|e| e.to_string())?;
             } else {
-                if let Some(node) = first_state_difference(&kf.flow, &cores.snapshot())? {
+                if let Some(node) = first_state_difference(&kf.flow, &cores.snapshot(), tolerance)? {
                     return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node });
                 }
                 keyframes += 1;
@@ -239,7 +267,8 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
             codec::decode(&m.data).map_err(|e| format!("{} message {inputs}: {e}", node_topic(node)))?;
         let input = short(&format!("{:?}", step.input));
         cores.step(step.t_us, step.input, &mut got);
-        let same = encode(&got)? == encode(&step.outputs)?;
+        let same =
+            encode(&got)? == encode(&step.outputs)? || tolerance.map_or(Ok(false), |t| t.same(&got, &step.outputs))?;
         if !same {
             return Ok(Outcome::Diverged(Divergence {
                 index: inputs,
@@ -257,21 +286,28 @@ fn replay(recording: &Recording, setup: &FlowSetup) -> Result<Outcome, String> {
     Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count(), from_us, keyframes, restarts })
 }
 
-/// The first core whose state in `replayed` is not `recorded`'s, bit for bit (the wiring
-/// and the sinks are not compared: see the module docs).
-fn first_state_difference(recorded: &UgvFlowState, replayed: &UgvFlowState) -> Result<Option<&'static str>, String> {
-    fn differ<T: serde::Serialize>(a: &T, b: &T) -> Result<bool, String> {
-        Ok(codec::encode(a).map_err(|e| e.to_string())? != codec::encode(b).map_err(|e| e.to_string())?)
+/// The first core whose state in `replayed` is not `recorded`'s, bit for bit or within
+/// `tolerance` (the wiring and the sinks are not compared: see the module docs).
+fn first_state_difference(
+    recorded: &UgvFlowState,
+    replayed: &UgvFlowState,
+    tolerance: Option<Tolerance>,
+) -> Result<Option<&'static str>, String> {
+    fn differ<T: serde::Serialize>(a: &T, b: &T, tolerance: Option<Tolerance>) -> Result<bool, String> {
+        if codec::encode(a).map_err(|e| e.to_string())? == codec::encode(b).map_err(|e| e.to_string())? {
+            return Ok(false);
+        }
+        Ok(!tolerance.map_or(Ok(false), |t| t.same(a, b))?)
     }
-    let (a, b) = (recorded, replayed);
+    let (a, b, t) = (recorded, replayed, tolerance);
     let parts = [
-        ("Mapping", differ(&a.mapping, &b.mapping)?),
-        ("Planner", differ(&(&a.planner, a.plan_seq), &(&b.planner, b.plan_seq))?),
-        ("Ordering", differ(&a.ordering, &b.ordering)?),
-        ("ScoutTasking", differ(&a.scout_tasking, &b.scout_tasking)?),
-        ("Tracking", differ(&a.tracking, &b.tracking)?),
-        ("Recovery", differ(&a.recovery, &b.recovery)?),
-        ("EmergencyBrake", differ(&a.emergency_brake, &b.emergency_brake)?),
+        ("Mapping", differ(&a.mapping, &b.mapping, t)?),
+        ("Planner", differ(&(&a.planner, a.plan_seq), &(&b.planner, b.plan_seq), t)?),
+        ("Ordering", differ(&a.ordering, &b.ordering, t)?),
+        ("ScoutTasking", differ(&a.scout_tasking, &b.scout_tasking, t)?),
+        ("Tracking", differ(&a.tracking, &b.tracking, t)?),
+        ("Recovery", differ(&a.recovery, &b.recovery, t)?),
+        ("EmergencyBrake", differ(&a.emergency_brake, &b.emergency_brake, t)?),
     ];
     Ok(parts.into_iter().find(|(_, d)| *d).map(|(n, _)| n))
 }
