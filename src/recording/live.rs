@@ -42,8 +42,7 @@ use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use super::camera::CameraView;
 use super::link::keepalive;
-use super::ugv::wire_kind;
-use super::ugv::{self, UgvRecording};
+use super::ugv::{self, wire_kind, UgvRecording};
 use super::views::VehicleViews;
 use super::writer::{LogClock, Writer};
 use crate::config::VehicleConfig;
