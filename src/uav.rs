@@ -100,7 +100,10 @@ pub(crate) fn children(
         handle.set_mission(mission(cfg)?);
     }
     // The hold reads the bridge's core: a return in progress is not overridden by loiter.
-    let hold: Arc<dyn SafeState> = Arc::new(HoldPosition::new(cfg.autopilot.clone())?.with_core(handle.clone()));
+    // The recorder sees what the bridge and the hold send PX4.
+    let commands = recording.as_ref().and_then(|r| r.px4_commands());
+    let hold = HoldPosition::new(cfg.autopilot.clone())?.with_core(handle.clone()).observed(commands.clone());
+    let hold: Arc<dyn SafeState> = Arc::new(hold);
     let mut children = Vec::new();
     if hardware == Hardware::Simulated {
         // The simulated flight controller answers as the system the config names.
@@ -121,7 +124,6 @@ pub(crate) fn children(
             children.push(rendered_camera_child(cfg, tap)?);
         }
     }
-    let commands = recording.as_ref().and_then(|r| r.px4_commands());
     children.push(glide_autopilot::supervision::child(cfg.autopilot.clone(), vehicle, handle.clone(), commands));
     children.push(state_child(handle.clone(), board));
     let autopilot = Peer::named(glide_autopilot::supervision::CHILD_NAME);

@@ -20,7 +20,7 @@ use mavlink::dialects::common::MavMessage;
 use mavlink::error::MessageReadError;
 use mavlink::{ConnectionAddress, MAVLinkMessageRaw, MavConnection, MavHeader};
 
-use crate::actor::AutopilotHandle;
+use crate::actor::{AutopilotHandle, SentObserver};
 use crate::battery::ReturnState;
 use crate::clock::monotonic_us;
 use crate::codec::{self, Signer};
@@ -43,6 +43,7 @@ pub struct HoldPosition {
     cfg: AutopilotConfig,
     signer: Option<Arc<Signer>>,
     core: Option<AutopilotHandle>,
+    sent: Option<SentObserver>,
 }
 
 impl HoldPosition {
@@ -52,7 +53,13 @@ impl HoldPosition {
             Some(p) => Some(Arc::new(Signer::new(&SigningKey::load(p)?, cfg.signing.link_id, cfg.signing.required))),
             None => None,
         };
-        Ok(Self { cfg, signer, core: None })
+        Ok(Self { cfg, signer, core: None, sent: None })
+    }
+
+    /// Show every message the hold sends PX4 to `sent` (the flight recorder), if given.
+    pub fn observed(mut self, sent: Option<SentObserver>) -> Self {
+        self.sent = sent;
+        self
     }
 
     /// Read the bridge's `core` (it outlives the actor): where its low-battery return is,
@@ -156,6 +163,9 @@ impl SafeState for HoldPosition {
                     sequence,
                 };
                 sequence = sequence.wrapping_add(1);
+                if let Some(SentObserver(observe)) = &self.sent {
+                    observe(msg);
+                }
                 let raw = codec::encode(h, msg, self.signer.as_deref());
                 if let Err(e) = conn.send_raw(&MAVLinkMessageRaw::V2(raw)) {
                     tracing::debug!(%e, "hold-position send failed");
@@ -232,7 +242,15 @@ mod tests {
             target_system_id: 1,
             ..Default::default()
         };
-        let hold = Arc::new(HoldPosition::new(cfg).unwrap());
+        // The flight recorder's view of the hold's commands.
+        let observed = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let count = observed.clone();
+        let sent = SentObserver(Arc::new(move |m: &MavMessage| {
+            if is_loiter(m) {
+                count.fetch_add(1, Ordering::Relaxed);
+            }
+        }));
+        let hold = Arc::new(HoldPosition::new(cfg).unwrap().observed(Some(sent)));
         let reset = Arc::new(OperatorReset::new());
         let t = {
             let (hold, reset) = (hold.clone(), reset.clone());
@@ -259,9 +277,11 @@ mod tests {
         };
         const MISSION: u32 = (4 << 16) | (4 << 24);
         const RTL: u32 = (4 << 16) | (5 << 24);
-        exchange(MISSION, &mut |s| s.contains(&Sent::Loiter));
+        let before = exchange(MISSION, &mut |s| s.contains(&Sent::Loiter));
         // PX4 returns: at most the step already under way loiters; then heartbeats only.
         let after = exchange(RTL, &mut |s| s.iter().filter(|m| **m == Sent::Heartbeat).count() >= 4);
+        let received = before.iter().chain(&after).filter(|m| **m == Sent::Loiter).count();
+        assert!(observed.load(Ordering::Relaxed) >= received, "the observer saw every AUTO.LOITER PX4 received");
         let last_loiter = after.iter().rposition(|m| *m == Sent::Loiter);
         let first_heartbeat = after.iter().position(|m| *m == Sent::Heartbeat);
         assert!(last_loiter.is_none() || last_loiter < first_heartbeat.map(|h| h + 2), "{after:?}");
