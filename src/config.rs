@@ -79,6 +79,9 @@ pub(crate) struct VehicleConfig {
     /// UGV: emergency braking on the LiDAR, between arbitration and drive-by-wire.
     #[serde(default)]
     pub(crate) emergency_brake: EmergencyBrakeConfig,
+    /// UGV: waiting for the scout's first look before setting off.
+    #[serde(default)]
+    pub(crate) departure: glide_roles::ugv::DepartureConfig,
     /// UGV: where the pose comes from (NMEA-0183 over UDP or serial, the iceoryx2 pose
     /// service) and the pose-quality gate on autonomous motion.
     #[serde(default)]
@@ -180,6 +183,7 @@ impl VehicleConfig {
             tracking: self.tracking.clone(),
             recovery: self.recovery.clone(),
             emergency_brake: self.emergency_brake.clone(),
+            departure: self.departure.clone(),
         }
     }
 
@@ -255,6 +259,7 @@ impl Validate for VehicleConfig {
         v.section("tracking", &self.tracking);
         v.section("recovery", &self.recovery);
         v.section("emergency_brake", &self.emergency_brake);
+        v.section("departure", &self.departure);
         v.section("pose_source", &self.pose_source);
         v.section("lidar", &self.lidar);
         v.section("drive_by_wire", &self.drive_by_wire);

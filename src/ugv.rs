@@ -23,7 +23,7 @@ use glide_ordering::node::OrderUpdate;
 use glide_planner::actor::PlannerMsg;
 use glide_recovery::actor::RecoveryMsg;
 use glide_recovery::node::RecoveryOut;
-use glide_roles::ugv::{Delivery, UgvNode, UgvOutput, UgvWiring};
+use glide_roles::ugv::{Delivery, Departure, UgvNode, UgvOutput, UgvWiring};
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, LookupError, PanelBoard, Peer, Registry, Severity};
@@ -99,7 +99,10 @@ impl UgvPeers {
             tracking: Peer::named(glide_tracking::actor::CHILD_NAME),
             recovery: Peer::named(glide_recovery::actor::CHILD_NAME),
             emergency_brake: Peer::named(glide_emergency_brake::actor::CHILD_NAME),
-            wiring: Arc::new(Mutex::new(UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area))),
+            wiring: Arc::new(Mutex::new(
+                UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area)
+                    .with_departure(Departure::new(&cfg.departure, has_scout(cfg))),
+            )),
             grid_out: Arc::new(GridOut::open(&cfg.vehicle.name, &cfg.shm)),
             progress,
             link,
@@ -310,6 +313,11 @@ pub(crate) fn children(
     recording: Option<Arc<LiveRecording>>,
 ) -> Result<UgvParts, crate::isolation::IsolationError> {
     children_with(cfg, link, hardware, boot_epoch, board, true, recording)
+}
+
+/// Whether the fleet has a terrain scout.
+fn has_scout(cfg: &VehicleConfig) -> bool {
+    cfg.fleet.vehicles.iter().any(|v| v.role == Role::UavScout)
 }
 
 /// The fleet's operating area (under `--simulate` without one, the simulated world's when

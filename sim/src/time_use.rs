@@ -15,7 +15,8 @@ pub struct TimeUse {
     pub recovery_s: f64,
     /// No plan to follow (none yet, no path, nothing to do).
     pub no_plan_s: f64,
-    /// Slower than 0.1 m/s with a plan (starting, holding after arrival or off the path).
+    /// Slower than 0.1 m/s with a plan (starting, waiting for the scout at the departure
+    /// check, holding after arrival or off the path).
     pub stopped_s: f64,
     /// Speed capped so the steering's slew keeps up.
     pub steering_cap_s: f64,

@@ -43,6 +43,10 @@ pub struct MappingConfig {
     /// Largest side of an accepted polygon's bounding box, metres; larger ones are rejected
     /// as malformed (a corrupt report must not make the mapper rasterise a continent).
     pub max_polygon_extent_m: f64,
+    /// Whether an aerial obstacle hit discards the cell's free belief as a LiDAR hit does
+    /// (off: aerial evidence adds up, so a cell reads occupied when about half the frames
+    /// that saw it reported it; see the evidence rules).
+    pub aerial_hits_discard_free: bool,
 }
 
 impl Default for MappingConfig {
@@ -60,6 +64,7 @@ impl Default for MappingConfig {
             free_below_log_odds: -0.4,
             localisation_margin_m: 0.5,
             max_polygon_extent_m: 500.0,
+            aerial_hits_discard_free: false,
         }
     }
 }

@@ -2,23 +2,31 @@
 //!
 //! Four rules go beyond OctoMap's plain log-odds sum:
 //!
-//! - **An obstacle observation discards accumulated free belief** before adding its hit
-//!   (`l = max(l, 0) + hit`): a cell seen free a hundred times must not need a dozen hits
-//!   before the planner avoids it. A false obstacle costs a detour, a missed one a collision.
+//! - **A LiDAR obstacle observation discards accumulated free belief** before adding its
+//!   hit (`l = max(l, 0) + hit`): a cell seen free a hundred times must not need a dozen
+//!   hits before the planner avoids an obstacle the LiDAR sees from a few metres.
+//!   **Aerial hits add up instead** (unless `aerial_hits_discard_free`): a georeferenced box
+//!   is off by the georegistration error (GPS plus attitude, half a metre and more from
+//!   15 m) and a detector misses boxes, so single frames disagree at an obstacle's edges
+//!   and gaps. Summed, a cell an aerial frame reports (its hit, then the footprint's miss,
+//!   +0.445 with the defaults) and one it does not (−0.405) read occupied where about half
+//!   the frames that saw it reported it; with the discard every cell hit once reads
+//!   occupied until three frames in a row miss it, and the map grows by the spread of the
+//!   error at every edge, closing gaps the vehicle could drive through. From the clamped
+//!   free belief five such frames mark a cell occupied (2.5 s at 2 Hz); the LiDAR and the
+//!   emergency brake see what appears in front of the vehicle sooner.
 //! - **LiDAR-occupied is never cleared by aerial "free"**: a LiDAR hit sets
 //!   [`LIDAR_OCCUPIED`]; aerial misses skip such cells. Only LiDAR misses (the obstacle is
 //!   seen gone from up close) lower them and clear the flag once the cell is no longer
 //!   occupied.
 //! - **LiDAR-free is not overturned by a single aerial hit**: a cell the LiDAR has seen
-//!   free carries [`LIDAR_FREE`], and an aerial hit on it only adds its log-odds (no
-//!   discarding of that free belief). A georeferenced report is off by its georegistration
-//!   error (GPS plus attitude, half a metre and more from 15 m), the LiDAR sees the cell
-//!   from a few metres; without this rule every aerial frame re-marks the cells beside a
-//!   wall that the LiDAR has just cleared, the planning window flickers next to the vehicle
-//!   and the path beside the wall is "blocked" at the frame rate. Aerial hits that keep
-//!   coming (an obstacle that really appeared out of the LiDAR's view) still win: from
-//!   the clamped free belief, five frames of hit-and-footprint evidence (2.5 s at 2 Hz) mark
-//!   the cell occupied again, and a LiDAR hit always marks it at once.
+//!   free carries [`LIDAR_FREE`], and an aerial hit on it only adds its log-odds, whatever
+//!   `aerial_hits_discard_free` says. Without this rule every aerial frame would re-mark the
+//!   cells beside a wall that the LiDAR has just cleared, the planning window would flicker
+//!   next to the vehicle and the path beside the wall would be "blocked" at the frame rate.
+//!   Aerial hits that keep coming (an obstacle that really appeared out of the LiDAR's
+//!   view) still win: from the clamped free belief, five frames of hit-and-footprint
+//!   evidence mark the cell occupied again, and a LiDAR hit always marks it at once.
 //! - **What immobilised the vehicle is held occupied**: the recovery watchdog's blocking
 //!   area is the vehicle's own evidence, and the strongest there is. [`Rules::block`] sets
 //!   the cell to the upper clamp, sets [`BLOCKED`] and [`LIDAR_OCCUPIED`] and drops
@@ -62,6 +70,7 @@ pub struct Rules {
     max: f32,
     occupied_above: f32,
     free_below: f32,
+    aerial_discards: bool,
 }
 
 impl Rules {
@@ -74,6 +83,7 @@ impl Rules {
             max: c.max_log_odds as f32,
             occupied_above: c.occupied_above_log_odds as f32,
             free_below: c.free_below_log_odds as f32,
+            aerial_discards: c.aerial_hits_discard_free,
         }
     }
 
@@ -91,7 +101,7 @@ impl Rules {
     /// Apply one observation to a cell's log-odds and flags.
     pub fn observe(&self, log_odds: &mut f32, flags: &mut u8, occupied: bool, source: Source) {
         if occupied {
-            if source == Source::Aerial && *flags & LIDAR_FREE != 0 {
+            if source == Source::Aerial && (!self.aerial_discards || *flags & LIDAR_FREE != 0) {
                 *log_odds = (*log_odds + self.hit).min(self.max);
                 if *log_odds > self.occupied_above {
                     *flags &= !LIDAR_FREE;
@@ -168,11 +178,50 @@ mod tests {
     }
 
     #[test]
-    fn a_hit_after_long_free_belief_marks_occupied_at_once() {
+    fn a_lidar_hit_after_long_free_belief_marks_occupied_at_once() {
         let r = rules();
         let (mut l, mut f) = (-2.0, 0);
-        r.observe(&mut l, &mut f, true, Source::Aerial);
+        r.observe(&mut l, &mut f, true, Source::Lidar);
         assert_eq!(r.state(l), CellState::Occupied);
+    }
+
+    /// Aerial frames over a cell from the clamped free belief until it reads occupied.
+    fn frames_to_occupied(r: &Rules) -> usize {
+        let (mut l, mut f) = (-2.0, 0);
+        (1..=20)
+            .find(|_| {
+                aerial_frame(r, &mut l, &mut f);
+                r.state(l) == CellState::Occupied
+            })
+            .expect("persistent aerial evidence marks the cell")
+    }
+
+    #[test]
+    fn aerial_hits_add_up_unless_configured_to_discard_free_belief() {
+        assert_eq!(frames_to_occupied(&rules()), 5);
+        let discard = Rules::new(&MappingConfig { aerial_hits_discard_free: true, ..MappingConfig::default() });
+        assert_eq!(frames_to_occupied(&discard), 1);
+        // Summed, a cell reported in one frame of three stays out of occupied; one reported
+        // in two of three reads occupied.
+        let r = rules();
+        let (mut l, mut f) = (0.0, 0);
+        for k in 0..12 {
+            if k % 3 == 0 {
+                aerial_frame(&r, &mut l, &mut f);
+            } else {
+                r.observe(&mut l, &mut f, false, Source::Aerial);
+            }
+        }
+        assert_ne!(r.state(l), CellState::Occupied, "{l}");
+        let (mut l, mut f) = (0.0, 0);
+        for k in 0..12 {
+            if k % 3 != 2 {
+                aerial_frame(&r, &mut l, &mut f);
+            } else {
+                r.observe(&mut l, &mut f, false, Source::Aerial);
+            }
+        }
+        assert_eq!(r.state(l), CellState::Occupied, "{l}");
     }
 
     /// One aerial frame over a cell: the obstacle report's hit, then the footprint's miss.
@@ -205,10 +254,6 @@ mod tests {
             .expect("persistent aerial evidence marks the cell");
         assert_eq!(frames, 5);
         assert_eq!(f & LIDAR_FREE, 0, "the flag is gone once aerial evidence has won");
-        // Without LiDAR free belief, one aerial hit still marks an aerially-free cell.
-        let (mut l, mut f) = (-2.0, 0);
-        aerial_frame(&r, &mut l, &mut f);
-        assert_eq!(r.state(l), CellState::Occupied);
     }
 
     #[test]

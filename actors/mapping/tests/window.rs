@@ -89,9 +89,14 @@ fn aerial_free_never_clears_lidar_occupied() {
     m.refresh(Point2::default());
     assert_eq!(m.map().state_at(p), CellState::Occupied);
     assert_eq!(m.view().state_at(p), CellState::Occupied);
-    // An aerially reported obstacle, by contrast, is released by repeated aerial free.
+    // An aerially reported obstacle, by contrast, is released by repeated aerial free. Over
+    // the free belief of the frames before, aerial hits add up: one report is not enough.
     let q = Point2::new(-10.25, 0.25);
     m.add_obstacle_report(&report(square(q.x, q.y, 0.1))).unwrap();
+    assert_ne!(m.map().state_at(q), CellState::Occupied);
+    for _ in 0..2 {
+        m.add_obstacle_report(&report(square(q.x, q.y, 0.1))).unwrap();
+    }
     assert_eq!(m.map().state_at(q), CellState::Occupied);
     for _ in 0..4 {
         m.add_observed_area(&area(square(0.0, 0.0, 25.0))).unwrap();

@@ -10,6 +10,8 @@ use glide_scout_tasking::ScoutTaskingConfig;
 use glide_tracking::TrackingConfig;
 use serde::{Deserialize, Serialize};
 
+use super::departure::DepartureConfig;
+
 /// The cores' settings of a ground vehicle, as `config/ugv.toml` holds them (sections of the
 /// same names; missing ones take their defaults).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -31,6 +33,8 @@ pub struct UgvConfig {
     pub recovery: RecoveryConfig,
     /// Emergency braking on the LiDAR, between arbitration and drive-by-wire.
     pub emergency_brake: EmergencyBrakeConfig,
+    /// The departure check: waiting for the scout's first look before setting off.
+    pub departure: DepartureConfig,
 }
 
 impl Validate for UgvConfig {
@@ -43,5 +47,6 @@ impl Validate for UgvConfig {
         v.section("tracking", &self.tracking);
         v.section("recovery", &self.recovery);
         v.section("emergency_brake", &self.emergency_brake);
+        v.section("departure", &self.departure);
     }
 }

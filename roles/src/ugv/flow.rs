@@ -14,7 +14,7 @@ use glide_scout_tasking::node::{ScoutTaskingNode, ScoutTaskingState};
 use glide_tracking::node::{TrackingNode, TrackingOut, TrackingState};
 use glide_tracking::Arrival;
 
-use super::{Delivery, UgvConfig, UgvOutput, UgvWiring, WiringState};
+use super::{Delivery, Departure, UgvConfig, UgvOutput, UgvWiring, WiringState};
 use crate::lockstep::Flow;
 use crate::Edge;
 
@@ -229,7 +229,8 @@ impl UgvFlow {
         area: Option<glide_messages::Area>,
     ) -> Self {
         Self {
-            wiring: UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area.clone()),
+            wiring: UgvWiring::new(&cfg.ugv, &cfg.tracking, &cfg.recovery, area.clone())
+                .with_departure(Departure::new(&cfg.departure, scout.is_some())),
             mapping: MappingNode::new(cfg.mapping.clone(), &cfg.ugv).with_area(area),
             planner: PlannerCore::new(cfg.planner.clone(), &cfg.ugv),
             plan_seq: 0,

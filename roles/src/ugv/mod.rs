@@ -10,13 +10,15 @@
 //! ordering ──order──▶ planner (first victim), scout tasking (first and second)
 //! planner ──plan──▶ tracking (rear-axle poses), scout tasking; its status ──▶ recovery;
 //!                   an unreachable target ──▶ ordering (given up), the mission's progress
-//! tracking ──command──▶ recovery ──arbitrated command──▶ area guard ──▶ emergency brake ──▶ drive-by-wire
+//! fleet link ──observed areas──▶ departure check (counted)
+//! tracking ──command──▶ departure check ──▶ recovery ──arbitrated command──▶ area guard ──▶ emergency brake ──▶ drive-by-wire
 //!                                 ──blocking area──▶ mapping (held as the vehicle's own evidence)
 //!                                 ──replan──▶ planner
 //! tracking ──arrival──▶ ordering (the victim is done), the mission's progress
 //! ```
 //!
-//! Arbitration is explicit: recovery answers every tracking command, and the actuator gets
+//! Before the vehicle first sets off, the departure check holds tracking's commands until
+//! the scout's first frames have arrived (see [`Departure`]). Arbitration is explicit: recovery answers every tracking command, and the actuator gets
 //! recovery's override while it has one, tracking's command otherwise; either brakes
 //! instead when it would carry the footprint out of the fleet's operating area. Last, the
 //! emergency brake answers every command with itself or a full brake when the freshest
@@ -27,6 +29,7 @@
 mod area_guard;
 mod clearance;
 mod config;
+mod departure;
 mod flow;
 mod victims;
 mod wiring;
@@ -34,6 +37,7 @@ mod wiring;
 pub use area_guard::{keep_inside, stays_inside, AREA_MARGIN_M};
 pub use clearance::{clearance, LOOK_M};
 pub use config::UgvConfig;
+pub use departure::{Departure, DepartureConfig, DepartureState};
 pub use flow::{RestoreError, UgvFlow, UgvFlowState, UgvNode, UgvSinks};
 pub use victims::{VictimList, SAME_VICTIM_M};
 pub use wiring::{arbitrate, Delivery, UgvOutput, UgvWiring, WiringState};

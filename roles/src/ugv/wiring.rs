@@ -18,6 +18,7 @@ use glide_tracking::{Arrival, TrackingConfig};
 
 use super::area_guard::keep_inside;
 use super::clearance::clearance;
+use super::departure::{Departure, DepartureState};
 use super::victims::VictimList;
 use crate::Edge;
 
@@ -115,23 +116,37 @@ pub struct UgvWiring {
     guarding: bool,
     grid: Option<GridUpdate>,
     victims: VictimList,
+    departure: Departure,
 }
 
 /// What the wiring keeps between outputs: the latest pose (for the area guard) and whether
-/// the guard is braking, the latest window (for the clearance), the victim list. The rest is
-/// the setup's (the vehicle, the area, the radii).
+/// the guard is braking, the latest window (for the clearance), the victim list, the
+/// departure check's count. The rest is the setup's (the vehicle, the area, the radii).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct WiringState {
     pose: Option<(Pose2, f64)>,
     guarding: bool,
     grid: Option<GridUpdate>,
     victims: VictimList,
+    /// Absent from a state written before the check existed: the vehicle counts as let go.
+    #[serde(default = "released")]
+    departure: DepartureState,
+}
+
+fn released() -> DepartureState {
+    Departure::none().snapshot()
 }
 
 impl UgvWiring {
     /// What the wiring keeps so far (see [`WiringState`]).
     pub fn snapshot(&self) -> WiringState {
-        WiringState { pose: self.pose, guarding: self.guarding, grid: self.grid.clone(), victims: self.victims.clone() }
+        WiringState {
+            pose: self.pose,
+            guarding: self.guarding,
+            grid: self.grid.clone(),
+            victims: self.victims.clone(),
+            departure: self.departure.snapshot(),
+        }
     }
 
     /// Take up `state` in place of what the wiring keeps.
@@ -140,6 +155,7 @@ impl UgvWiring {
         self.guarding = state.guarding;
         self.grid = state.grid;
         self.victims = state.victims;
+        self.departure.restore(state.departure);
     }
 
     /// The wiring for a vehicle of `ugv`'s geometry; victims count as reached within
@@ -157,7 +173,15 @@ impl UgvWiring {
             guarding: false,
             grid: None,
             victims: VictimList::default(),
+            departure: Departure::none(),
         }
+    }
+
+    /// The wiring with `departure` checking the vehicle's first setting off (by default it
+    /// never holds).
+    pub fn with_departure(mut self, departure: Departure) -> Self {
+        self.departure = departure;
+        self
     }
 
     /// The actuator's command for `cmd`: itself, or a brake when it would carry the
@@ -216,7 +240,10 @@ impl UgvWiring {
             UgvOutput::LidarPoints(points) => deliver(Latest, D::EmergencyBrake(EmergencyBrakeMsg::Obstacles(points))),
             UgvOutput::Fleet(msg) => match msg {
                 WireMessage::ObstacleReport(r) => deliver(Event, D::Mapping(MappingMsg::Obstacle(r))),
-                WireMessage::ObservedArea(a) => deliver(Event, D::Mapping(MappingMsg::Observed(a))),
+                WireMessage::ObservedArea(a) => {
+                    self.departure.observed();
+                    deliver(Event, D::Mapping(MappingMsg::Observed(a)));
+                }
                 WireMessage::VictimDetection(d) if self.victims.add_detection(&d) => {
                     tracing::info!(x = d.position.x, y = d.position.y, from = %d.meta.source, "victim reported by the fleet");
                     deliver(Event, D::Ordering(OrderingMsg::Victims(self.victims.all().to_vec())));
@@ -266,7 +293,10 @@ impl UgvWiring {
                 }
                 deliver(Event, D::Tracking(TrackingMsg::Plan(rear)));
             }
-            UgvOutput::Command(c) => deliver(Event, D::Recovery(RecoveryMsg::Command(c))),
+            UgvOutput::Command(c) => {
+                let c = self.departure.gate(c);
+                deliver(Event, D::Recovery(RecoveryMsg::Command(c)));
+            }
             UgvOutput::Actuator(c) => deliver(Latest, D::DriveByWire(c)),
             UgvOutput::Outbound(msg) => deliver(Event, D::Link(msg)),
             UgvOutput::Arrival(a) => {
