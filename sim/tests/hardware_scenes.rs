@@ -72,3 +72,19 @@ fn a_small_table_ii_carries_the_papers_cells_intervals_and_paired_ratios() {
     assert!(table.contains("Table II") && table.contains("[ 102.4]") && table.contains("[  87.6]"), "{table}");
     assert_eq!(t.csv().lines().count(), 13);
 }
+
+#[test]
+fn local_escapes_the_u_corridor_given_time_and_the_window_only_local_does_not() {
+    // Local maps the U wall by wall from inside it and needs several recoveries to turn out
+    // (sim/README.md, Table II), far beyond the table's 180 s limit; given 900 s it gets out
+    // from most starts. Local-W plans only inside its LiDAR window and forgets what lies
+    // behind, so it drives back into the U's closed end.
+    let mut spec = spec(20, &[Setting::Gt, Setting::Local, Setting::LocalWindow]);
+    spec.scenes.retain(|(s, _)| *s == Scene::UCorridor);
+    spec.base.timeout_s = 900.0;
+    let t = hardware::run(&spec, &|_, _| {});
+    let escaped = |setting| t.cell(Scene::UCorridor, setting).map(|c| c.stats.successes);
+    let (local, window) = (escaped(Setting::Local), escaped(Setting::LocalWindow));
+    assert!(local >= Some(12), "Local reached the victim from {local:?} of 20 starts");
+    assert!(window <= Some(4), "Local-W reached the victim from {window:?} of 20 starts");
+}
