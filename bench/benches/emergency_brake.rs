@@ -14,15 +14,8 @@
 //!
 //! `cargo bench -p glide-bench --bench emergency_brake [-- FROM TO]` (default 1 400).
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
-
-use glide_bench::{print_summary, round3};
-use glide_sim::{
-    generate, run_mission, Difficulty, Failure, MissionResult, PerceptionMode, RunOptions, Setting, SimConfig,
-    TruthGrid,
-};
+use glide_bench::{print_summary, round3, world_sweep};
+use glide_sim::{run_mission, Difficulty, Failure, MissionResult, PerceptionMode, RunOptions, Setting, SimConfig};
 use serde_json::json;
 
 /// Worker threads (the machine this runs on has two cores).
@@ -31,36 +24,23 @@ const THREADS: usize = 2;
 /// Every trial of seeds `from..=to` under `perception`, with or without the brake, in a
 /// fixed order; and the wall time they took, seconds.
 fn sweep(from: u64, to: u64, perception: PerceptionMode, brake: bool) -> (Vec<(Difficulty, MissionResult)>, f64) {
-    let items: Vec<(Difficulty, u64)> =
-        Difficulty::ALL.iter().flat_map(|&d| (from..=to).map(move |s| (d, s))).collect();
-    let next = AtomicUsize::new(0);
-    let out = Mutex::new(Vec::new());
-    let t0 = Instant::now();
-    std::thread::scope(|sc| {
-        for _ in 0..THREADS {
-            sc.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(d, seed)) = items.get(i) else { break };
-                let world = generate(d, seed).world;
-                let truth = TruthGrid::new(&world, 0.5);
-                for lambda in [1.0, 2.5] {
-                    let mut cfg = SimConfig {
-                        seed,
-                        lambda,
-                        setting: Setting::Glide,
-                        start_jitter_m: 0.0,
-                        perception,
-                        ..SimConfig::default()
-                    };
-                    cfg.ugv.cores.emergency_brake.enabled = brake;
-                    let (r, _) = run_mission(&world, &truth, &cfg, RunOptions::default());
-                    out.lock().unwrap_or_else(|p| p.into_inner()).push((d, r));
-                }
-            });
-        }
+    let (mut v, wall_s) = world_sweep(from, to, THREADS, &|d, seed, world, truth| {
+        [1.0, 2.5]
+            .into_iter()
+            .map(|lambda| {
+                let mut cfg = SimConfig {
+                    seed,
+                    lambda,
+                    setting: Setting::Glide,
+                    start_jitter_m: 0.0,
+                    perception,
+                    ..SimConfig::default()
+                };
+                cfg.ugv.cores.emergency_brake.enabled = brake;
+                (d, run_mission(world, truth, &cfg, RunOptions::default()).0)
+            })
+            .collect()
     });
-    let wall_s = t0.elapsed().as_secs_f64();
-    let mut v = out.into_inner().unwrap_or_else(|p| p.into_inner());
     v.sort_by_key(|(d, r)| (*d, r.lambda.to_bits(), r.seed));
     (v, wall_s)
 }

@@ -12,15 +12,9 @@
 //!
 //! `cargo bench -p glide-bench --bench field_detour [-- FROM TO]` (default 1 400).
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
-
-use glide_bench::{print_summary, round3};
+use glide_bench::{print_summary, round3, world_sweep};
 use glide_sim::paper::wilson_95;
-use glide_sim::{
-    generate, run_mission, Difficulty, MissionResult, PerceptionMode, RunOptions, Setting, SimConfig, TruthGrid,
-};
+use glide_sim::{run_mission, Difficulty, MissionResult, PerceptionMode, RunOptions, Setting, SimConfig};
 use serde_json::json;
 
 /// Worker threads (the machine this runs on has two cores).
@@ -37,28 +31,15 @@ type Key = (Difficulty, u64, u64);
 
 /// Every trial of `setting` on seeds `from..=to` under `cfg`, sorted by key, and the wall time.
 fn sweep(from: u64, to: u64, setting: Setting, cfg: &SimConfig) -> (Vec<(Key, MissionResult)>, f64) {
-    let items: Vec<(Difficulty, u64)> =
-        Difficulty::ALL.iter().flat_map(|&d| (from..=to).map(move |s| (d, s))).collect();
-    let next = AtomicUsize::new(0);
-    let out = Mutex::new(Vec::new());
-    let t0 = Instant::now();
-    std::thread::scope(|sc| {
-        for _ in 0..THREADS {
-            sc.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(d, seed)) = items.get(i) else { break };
-                let world = generate(d, seed).world;
-                let truth = TruthGrid::new(&world, 0.5);
-                for lambda in LAMBDAS {
-                    let trial = SimConfig { seed, lambda, setting, start_jitter_m: 0.0, ..cfg.clone() };
-                    let (r, _) = run_mission(&world, &truth, &trial, RunOptions::default());
-                    out.lock().unwrap_or_else(|p| p.into_inner()).push(((d, lambda.to_bits(), seed), r));
-                }
-            });
-        }
+    let (mut v, wall_s) = world_sweep(from, to, THREADS, &|d, seed, world, truth| {
+        LAMBDAS
+            .iter()
+            .map(|&lambda| {
+                let trial = SimConfig { seed, lambda, setting, start_jitter_m: 0.0, ..cfg.clone() };
+                ((d, lambda.to_bits(), seed), run_mission(world, truth, &trial, RunOptions::default()).0)
+            })
+            .collect()
     });
-    let wall_s = t0.elapsed().as_secs_f64();
-    let mut v = out.into_inner().unwrap_or_else(|p| p.into_inner());
     v.sort_by_key(|(k, _)| *k);
     (v, wall_s)
 }

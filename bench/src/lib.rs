@@ -152,6 +152,38 @@ pub fn date_utc(t: std::time::SystemTime) -> String {
     format!("{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
+/// Run `trial` on every generated world of world seeds `from..=to`, both difficulties, on
+/// `threads` worker threads, and return what each call returned, in no particular order
+/// (sort by what the items carry); and the wall time, seconds. Each world and its truth
+/// grid are built once, for every trial `trial` runs on it.
+pub fn world_sweep<T: Send>(
+    from: u64,
+    to: u64,
+    threads: usize,
+    trial: &(dyn Fn(glide_sim::Difficulty, u64, &glide_sim::World, &glide_sim::TruthGrid) -> Vec<T> + Sync),
+) -> (Vec<T>, f64) {
+    use glide_sim::Difficulty;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let items: Vec<(Difficulty, u64)> =
+        Difficulty::ALL.iter().flat_map(|&d| (from..=to).map(move |s| (d, s))).collect();
+    let next = AtomicUsize::new(0);
+    let out = std::sync::Mutex::new(Vec::new());
+    let t0 = Instant::now();
+    std::thread::scope(|sc| {
+        for _ in 0..threads {
+            sc.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&(d, seed)) = items.get(i) else { break };
+                let world = glide_sim::generate(d, seed).world;
+                let truth = glide_sim::TruthGrid::new(&world, 0.5);
+                let got = trial(d, seed, &world, &truth);
+                out.lock().unwrap_or_else(|p| p.into_inner()).extend(got);
+            });
+        }
+    });
+    (out.into_inner().unwrap_or_else(|p| p.into_inner()), t0.elapsed().as_secs_f64())
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
