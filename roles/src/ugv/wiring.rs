@@ -128,7 +128,7 @@ pub struct WiringState {
     guarding: bool,
     grid: Option<GridUpdate>,
     victims: VictimList,
-    /// Absent from a state written before the check existed: the vehicle counts as let go.
+    /// A state without this field reads as let go.
     #[serde(default = "released")]
     departure: DepartureState,
 }
