@@ -1,5 +1,6 @@
 //! The simulation config (`config/sim.toml`): setting, λ, seed, step, timeouts, perception.
 
+use glide_geolocation::calibration::{CameraConfig, Distortion, Intrinsics};
 use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
@@ -194,6 +195,13 @@ pub struct SimConfig {
     /// The scout's flight battery and its simulated PX4's battery failsafe (full, 10 Ah,
     /// by default: enough for any mission here).
     pub scout_battery: glide_autopilot::sim::SimBatteryConfig,
+    /// The terrain scout's vehicle file (`glide run`'s config for it), relative to the working
+    /// directory: when set, the scout's camera is that file's `[camera]` pinhole, as the live
+    /// scout's, in place of the square `footprint_m` x `camera_px` image. Empty: the square.
+    pub scout_vehicle: String,
+    /// The camera `scout_vehicle` describes (loaded by [`SimConfig::load`]).
+    #[serde(skip)]
+    pub scout_camera: Option<Intrinsics>,
 }
 
 impl Default for SimConfig {
@@ -221,6 +229,8 @@ impl Default for SimConfig {
             field: FieldPerception::default(),
             unmapped_obstacles: Vec::new(),
             scout_battery: glide_autopilot::sim::SimBatteryConfig::default(),
+            scout_vehicle: String::new(),
+            scout_camera: None,
         }
     }
 }
@@ -249,6 +259,49 @@ impl SimConfig {
     pub fn load(path: &std::path::Path) -> Result<Self, glide_params::ConfigError> {
         let mut cfg: Self = glide_params::load_toml(path)?;
         cfg.ugv = crate::UgvFile::load(std::path::Path::new(&cfg.vehicle))?;
+        cfg.load_scout_camera()?;
         Ok(cfg)
+    }
+
+    /// Read the camera of `scout_vehicle` into `scout_camera` (none when it is empty).
+    pub fn load_scout_camera(&mut self) -> Result<(), glide_params::ConfigError> {
+        self.scout_camera = None;
+        if self.scout_vehicle.is_empty() {
+            return Ok(());
+        }
+        let path = std::path::Path::new(&self.scout_vehicle);
+        let file: ScoutFile = glide_params::load_toml(path)?;
+        let dir = path.parent().unwrap_or(std::path::Path::new(""));
+        let invalid = |message: String| glide_params::ConfigError {
+            file: path.to_owned(),
+            key_path: "camera".into(),
+            line: None,
+            kind: glide_params::ConfigErrorKind::OutOfRange,
+            message,
+        };
+        let model = file.camera.resolved(dir).model().map_err(|e| invalid(e.to_string()))?;
+        if model.distortion != Distortion::None {
+            return Err(invalid(
+                "the lock-step scout renders an undistorted pinhole: the camera has distortion".into(),
+            ));
+        }
+        self.scout_camera = Some(model.intrinsics);
+        Ok(())
+    }
+}
+
+/// The section of the scout's vehicle file the lock-step scout takes; the others are the
+/// live process's.
+#[derive(Debug, Deserialize)]
+struct ScoutFile {
+    #[serde(default)]
+    camera: CameraConfig,
+    #[serde(flatten)]
+    _rest: toml::Table,
+}
+
+impl Validate for ScoutFile {
+    fn validate(&self, v: &mut Validator) {
+        v.section("camera", &self.camera);
     }
 }

@@ -276,19 +276,24 @@ impl ScoutStack {
     }
 }
 
-/// The scout's camera: a square pinhole image whose level footprint from `altitude_m` is
-/// `cfg.footprint_m` across; the detector's box model; the geolocation core for it, with the
-/// gates of the perception mode (ideal: the whole image, a stabilised camera; field: the
-/// central region and the attitude gate).
+/// The scout's camera: the scout vehicle file's pinhole when the config names one, else a
+/// square pinhole image whose level footprint from `altitude_m` is `cfg.footprint_m` across;
+/// the detector's box model; the geolocation core for it, with the gates of the perception
+/// mode (ideal: the whole image, a stabilised camera; field: the central region and the
+/// attitude gate).
 fn scout_camera(cfg: &SimConfig, altitude_m: f64) -> (RenderCamera, BoxModel, Geolocator) {
-    let px = cfg.camera_px;
-    let hfov_deg = 2.0 * (cfg.footprint_m / 2.0 / altitude_m).atan().to_degrees();
-    let cam = RenderCamera::with_hfov(px, px, hfov_deg);
+    let intrinsics = cfg.scout_camera.unwrap_or_else(|| {
+        let px = cfg.camera_px;
+        let hfov_deg = 2.0 * (cfg.footprint_m / 2.0 / altitude_m).atan().to_degrees();
+        let cam = RenderCamera::with_hfov(px, px, hfov_deg);
+        Intrinsics { width: px, height: px, fx: cam.fx, fy: cam.fy, cx: cam.cx, cy: cam.cy }
+    });
+    let Intrinsics { width, height, fx, fy, cx, cy } = intrinsics;
+    let cam = RenderCamera { width, height, fx, fy, cx, cy };
     let px_per_m = cam.fx / altitude_m;
     let box_model = BoxModel { fill: cfg.obstacle_box_fill, min_side_px: cfg.obstacle_box_min_m * px_per_m };
-    let intrinsics = Intrinsics { width: px, height: px, fx: cam.fx, fy: cam.fy, cx: cam.cx, cy: cam.cy };
     let model = CameraModel::new(intrinsics, Distortion::None)
-        .expect("footprint_m and camera_px are validated: a finite square pinhole");
+        .expect("validated: the square pinhole of footprint_m and camera_px, or the scout file's checked model");
     let mut config =
         GeolocationConfig { attitude_sigma_deg: cfg.field.attitude_sigma_deg, ..GeolocationConfig::default() };
     match cfg.perception {
