@@ -468,7 +468,7 @@ fn live(
         // JPEG-encoded on its own thread, as a UAV's recorder does.
         if let (Some(rec), Some(sub)) = (recording, recorder_camera) {
             s.spawn(move || {
-                glide_recorder::camera::yield_to_the_vehicle();
+                glide_recorder::yield_to_the_vehicle();
                 while !done.load(Ordering::Acquire) {
                     std::thread::sleep(Duration::from_secs_f64(1.0 / RECORDER_CAMERA_HZ));
                     if let Ok((Some(frame), _)) = sub.try_receive_newest() {

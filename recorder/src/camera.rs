@@ -96,17 +96,6 @@ pub fn jpeg_view(header: &ImageHeader, pixels: &[u8], max_width: u32) -> Result<
     Ok(jpeg)
 }
 
-/// Run the calling thread at a lower scheduling priority (nice 10): the recorder's threads
-/// yield the CPU to the vehicle's. Best effort: a refusal is ignored.
-pub fn yield_to_the_vehicle() {
-    // SAFETY: gettid and setpriority have no memory preconditions; on Linux the nice value
-    // is per thread, and raising it needs no privilege.
-    unsafe {
-        let tid = libc::gettid();
-        libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, 10);
-    }
-}
-
 /// One detection box as the view draws it: pixels of the full frame `(x0, y0, x1, y1)`, a
 /// label, and whether it is a victim (red) or an obstacle (amber).
 #[derive(Debug, Clone, PartialEq)]

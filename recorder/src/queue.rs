@@ -6,7 +6,7 @@
 //! [`Alarm::CoreInputsLost`]. Views wait in a smaller queue and are dropped first (counted)
 //! when it is full. The writer takes core inputs before views and closes a chunk that has
 //! been open a chunk interval even when nothing arrives. The writer runs at a lower
-//! scheduling priority than the vehicle's threads ([`crate::camera::yield_to_the_vehicle`]).
+//! scheduling priority than the vehicle's threads ([`crate::yield_to_the_vehicle`]).
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -102,7 +102,7 @@ impl RecorderQueue {
         let handle = std::thread::Builder::new()
             .name("recorder".into())
             .spawn(move || {
-                crate::camera::yield_to_the_vehicle();
+                crate::yield_to_the_vehicle();
                 write_loop(recorder, &shared, clock)
             })
             .map_err(|source| RecordError::Io { path: PathBuf::from("<recorder thread>"), source })?;

@@ -50,7 +50,7 @@ impl Drop for CameraView {
 }
 
 fn run(rec: &LiveRecording, shm: &ShmConfig, node_name: &str, period: Duration, stop: &AtomicBool) {
-    glide_recorder::camera::yield_to_the_vehicle();
+    glide_recorder::yield_to_the_vehicle();
     let mut camera: Option<(ShmNode, ImageSubscriber)> = None;
     let mut told = false;
     while !stop.load(Ordering::Relaxed) {
