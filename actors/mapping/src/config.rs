@@ -8,10 +8,11 @@ use serde::{Deserialize, Serialize};
 /// Log-odds defaults are OctoMap's (hit +0.85, miss −0.405, clamp [−2, 3.5]). A cell reads
 /// occupied above `occupied_above_log_odds` (0.0, probability 0.5, OctoMap's threshold) and
 /// free below `free_below_log_odds` (−0.4, one miss from unknown); in between, and never
-/// observed, it reads unknown. With these numbers one obstacle hit marks a cell occupied and
-/// it survives two later misses (an aerial footprint that arrives just after the obstacle
-/// report of the same capture does not erase it), while three misses without a new hit
-/// release it.
+/// observed, it reads unknown. With these numbers one obstacle hit marks an unknown cell
+/// occupied and it survives two later misses (an aerial footprint that arrives just after the
+/// obstacle report of the same capture does not erase it), while three misses without a new
+/// hit release it. Over free belief a LiDAR hit marks the cell at once and aerial hits add up
+/// (`aerial_hits_discard_free`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MappingConfig {
