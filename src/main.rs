@@ -10,6 +10,7 @@ mod cli;
 mod config;
 #[cfg(test)]
 mod conformance;
+mod control;
 mod fleet;
 mod inbox;
 mod isolation;
@@ -62,6 +63,8 @@ enum Command {
     Reset(cli::reset::Args),
     /// Operator hold: the vehicle engages its safe state now (brake, hold position).
     Hold(cli::hold::Args),
+    /// The safety driver's engage: a ground vehicle's drive-by-wire takes control.
+    Engage(cli::engage::Args),
     /// Run one lock-step simulated mission, print its summary and write its picture.
     Sim(cli::sim::Args),
     /// Feed a flight recording's core inputs through the cores again and check every output.
@@ -112,6 +115,7 @@ fn main() -> ExitCode {
         Command::Kill(args) => cli::kill::main(args),
         Command::Reset(args) => cli::reset::main(args),
         Command::Hold(args) => cli::hold::main(args),
+        Command::Engage(args) => cli::engage::main(args),
         Command::Sim(args) => cli::sim::main(args),
         Command::Replay(args) => cli::replay::main(args),
         Command::Ablation(args) => cli::ablation::main(args),

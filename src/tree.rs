@@ -102,6 +102,8 @@ pub(crate) struct VehicleTree {
     pub(crate) readiness: Readiness,
     /// The flight recording, to close once the tree has stopped.
     pub(crate) recording: Option<Arc<LiveRecording>>,
+    /// The ground vehicle's drive-by-wire, which the operator's engage goes to.
+    pub(crate) dbw: Option<glide_runtime::supervisor::Peer<glide_drive_by_wire::actor::DbwPeerMsg>>,
 }
 
 /// Build the tree of `cfg`'s vehicle, talking over `link`, with real or simulated hardware.
@@ -152,14 +154,16 @@ pub(crate) fn build(
         spec.push(cfg.supervisor.apply(child));
     }
     let tree = SupervisionTree::new(&cfg.vehicle.name, spec, safe_state(hooks, heartbeat), hardware)?;
+    let mut dbw = None;
     if let Some((peers, progress)) = ugv {
         peers.bind(tree.registry())?;
         progress.attach(tree.alarms().clone(), tree.panels().clone());
+        dbw = Some(peers.dbw);
     }
     if let Some(parts) = &uav {
         parts.bind(tree.registry())?;
     }
-    Ok(VehicleTree { tree: Arc::new(tree), board, readiness, recording })
+    Ok(VehicleTree { tree: Arc::new(tree), board, readiness, recording, dbw })
 }
 
 /// The role's safe state: every role announces it to the fleet, next to the role's own

@@ -379,12 +379,20 @@ pub(crate) fn children_with(
             packets: own_senses.as_ref().and_then(|o| o.packets.clone()),
         };
         let p = peers.clone();
-        let out = glide_sim_live::VehicleOut { senses: Arc::new(move |o| p.source(o)), dbw: peers.dbw.clone() };
-        children.push(glide_sim_live::child(setup, sim.clone(), out, board));
+        let engage = glide_sim_live::world::engage_in_process(peers.dbw.clone());
+        let out = glide_sim_live::VehicleOut { senses: Arc::new(move |o| p.source(o)), engage };
+        children.push(glide_sim_live::child(setup, sim.clone(), out, board.clone()));
     }
     if let Some(own) = own_senses {
         let p = peers.clone();
-        children.extend(own.children(Arc::new(move |o| p.source(o))));
+        // The vehicle state the heartbeat sends follows the pose source.
+        children.extend(own.children(Arc::new(move |o| {
+            if let UgvOutput::Pose { pose, speed_mps } = &o {
+                let (sin, cos) = pose.heading_rad.sin_cos();
+                board.set_motion(*pose, 0.0, [(speed_mps * cos) as f32, (speed_mps * sin) as f32, 0.0]);
+            }
+            p.source(o)
+        })));
     }
     let p = peers.clone();
     let grid = Arc::new(move |u| p.emit(UgvOutput::Grid(u)));

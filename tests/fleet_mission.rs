@@ -77,7 +77,11 @@ fn assert_held_and_stopped(s: &Value, out: &Path) {
     for v in ["ugv", "uav-search", "uav-scout"] {
         let how = s["held"][v].as_str().unwrap_or_default();
         assert!(how.starts_with("safe_state"), "{v} held as `{how}`\n{}", output(out));
-        if v != "ugv" {
+        if v == "ugv" {
+            // The cart's PACMOD, in the launcher, brakes on the hold's frames through the tunnel.
+            let brake = how.rsplit_once("PACMOD brake ").and_then(|(_, b)| b.parse::<f64>().ok());
+            assert!(brake.is_some_and(|b| b > 0.0), "the cart brakes: `{how}`");
+        } else {
             assert!(how.ends_with("PX4 Loiter"), "{v}'s PX4 holds: `{how}`");
         }
     }

@@ -2,7 +2,8 @@
 //! and uav-scout configs run side by side (one control socket each, one MAVLink port per
 //! UAV), every tree comes up, each UAV's bridge finds its simulated PX4, the three connect
 //! over the Zenoh link on loopback (each sees the other two and is told their heartbeats),
-//! and all three stop cleanly on SIGTERM.
+//! `glide engage` is taken by the ground vehicle and refused by the UAVs, and all three stop
+//! cleanly on SIGTERM.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -152,6 +153,31 @@ fn ugv_and_both_uavs_run_side_by_side() {
         }
     }
     assert!(state.join("glide/glide-ugv.redb").exists(), "the outbox is in the state directory");
+
+    // The safety driver's engage: the ground vehicle's drive-by-wire takes it (once PACMOD
+    // has reported its firmware); a UAV has nothing to engage.
+    let engage = |config: &Path| {
+        Command::new(GLIDE)
+            .args(["engage", "--config", config.to_str().unwrap(), "--runtime-dir", run.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let end = Instant::now() + DEADLINE;
+    loop {
+        let out = engage(&configs[0].1);
+        if out.status.success() {
+            break;
+        }
+        let why = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(why.contains("cannot engage now"), "{why}");
+        assert!(Instant::now() < end, "the ground vehicle never took the engage: {why}");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    for (name, config, _) in &configs[1..] {
+        let out = engage(config);
+        assert!(!out.status.success(), "{name} took an engage");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("no drive-by-wire"), "{name}: {out:?}");
+    }
 
     for c in &guard.0 {
         assert!(Command::new("kill").args(["-TERM", &c.id().to_string()]).status().unwrap().success());

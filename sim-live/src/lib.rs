@@ -16,18 +16,23 @@
 //! `camera-sim` child renders the world from the airframe's true pose into the vehicle's
 //! camera service.
 //!
+//! For a ground vehicle in another process (the fleet launcher's), the `pacmod-sim` child
+//! serves the same simulated PACMOD at the far end of a CAN-over-UDP tunnel.
+//!
 //! Only hardware is simulated: the actors are the ones `glide run` runs on the vehicle.
 
 #![warn(missing_docs, unreachable_pub)]
 
 pub mod camera;
 mod config;
+pub mod pacmod;
 pub mod px4;
 pub mod senses;
 pub mod world;
 
 pub use camera::{airframe_tap, camera_child, AirframeTap, RenderedCamera};
 pub use config::{FixDrop, LiveConfig, PopUp, Senses};
+pub use pacmod::pacmod_child;
 pub use px4::px4_child;
 pub use senses::SenseTargets;
-pub use world::{child, VehicleOut, WorldSetup};
+pub use world::{child, engage_in_process, Engage, PacketSenses, VehicleOut, WorldSetup};

@@ -39,7 +39,7 @@ pub const CHILD_NAME: &str = "world";
 const MAX_STEP: Duration = Duration::from_millis(100);
 /// How often the world logs where the vehicle is.
 const REPORT_PERIOD: Duration = Duration::from_secs(5);
-/// How often the engage check asks drive-by-wire for its status.
+/// How often the world asks to engage while PACMOD is not enabled.
 const ENGAGE_PERIOD: Duration = Duration::from_secs(1);
 /// How often the panel [`PANEL`] is refreshed.
 const PANEL_PERIOD: Duration = Duration::from_millis(100);
@@ -137,14 +137,40 @@ struct WorldPanel<'a> {
     judged: &'a Judged,
 }
 
-/// Where the simulated vehicle's senses go (the role's wiring) and the drive-by-wire actor
-/// the world engages as a safety driver would.
+/// Where the simulated vehicle's senses go (the role's wiring) and how the world engages
+/// drive-by-wire as a safety driver would.
 #[derive(Clone)]
 pub struct VehicleOut {
     /// Pose, LiDAR windows and the world's victims, as the vehicle's sources report them.
     pub senses: Arc<dyn Fn(UgvOutput) + Send + Sync>,
-    /// The drive-by-wire actor.
-    pub dbw: Peer<DbwPeerMsg>,
+    /// The safety driver's engage: asked every second while PACMOD is not enabled and the
+    /// tree is not holding its safe state.
+    pub engage: Engage,
+}
+
+/// The safety driver's engage request (it decides for itself whether to ask).
+pub type Engage = Arc<dyn Fn() -> BoxFuture<'static, ()> + Send + Sync>;
+
+/// A boxed future, as [`Engage`] returns.
+pub type BoxFuture<'a, T> = std::pin::Pin<Box<dyn std::future::Future<Output = T> + Send + 'a>>;
+
+/// The engage of a vehicle whose drive-by-wire actor runs in this process: once PACMOD's
+/// firmware is known and drive-by-wire stands by, ask it to engage.
+pub fn engage_in_process(dbw: Peer<DbwPeerMsg>) -> Engage {
+    Arc::new(move || {
+        let dbw = dbw.clone();
+        Box::pin(async move {
+            let Some(handle) = dbw.handle() else { return };
+            match handle.call(DbwPeerMsg::Status, Duration::from_millis(200)).await {
+                Ok(status) if status.mode == Mode::Standby => {
+                    tracing::info!("live world: engaging drive-by-wire");
+                    dbw.send(DbwPeerMsg::Input(DbwMsg::Request(OperatorRequest::Engage)));
+                }
+                Ok(_) => {}
+                Err(e) => tracing::debug!(error = %e, "live world: no drive-by-wire status"),
+            }
+        })
+    })
 }
 
 /// What the world is made of: the `[live]` section and the vehicle's own parameters.
@@ -352,9 +378,10 @@ impl Actor for WorldActor {
                 st.last = now;
                 step(st, dt, now);
                 let held = st.tree.mode() == TreeMode::SafeState;
-                if st.shared.cfg.engage && !held && now >= st.next_engage {
+                let enabled = st.shared.pacmod.lock().actuators().enabled;
+                if st.shared.cfg.engage && !held && !enabled && now >= st.next_engage {
                     st.next_engage = now + ENGAGE_PERIOD;
-                    engage_if_standing_by(&st.shared).await;
+                    (st.shared.vehicle_out.engage)().await;
                 }
             }
         }
@@ -391,13 +418,16 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
     } else if feed {
         (s.vehicle_out.senses)(UgvOutput::Pose { pose, speed_mps: speed });
     }
-    let (sin, cos) = pose.heading_rad.sin_cos();
-    s.board.set(StateSnapshot {
-        pose,
-        altitude_m: 0.0,
-        velocity_mps: [(speed * cos) as f32, (speed * sin) as f32, 0.0],
-        mode: if enabled { VehicleMode::Autonomous } else { VehicleMode::Standby },
-    });
+    if s.packets.is_none() {
+        // The world is the vehicle's pose source; with packets the pose source reports.
+        let (sin, cos) = pose.heading_rad.sin_cos();
+        s.board.set(StateSnapshot {
+            pose,
+            altitude_m: 0.0,
+            velocity_mps: [(speed * cos) as f32, (speed * sin) as f32, 0.0],
+            mode: if enabled { VehicleMode::Autonomous } else { VehicleMode::Standby },
+        });
+    }
     if s.packets.is_none() && feed && now >= st.next_lidar {
         st.next_lidar = now + Duration::from_secs_f64(1.0 / s.cfg.lidar_rate_hz);
         lidar_window(&s.truth, pose.position(), s.cfg.lidar_window_m, &mut st.lidar);
@@ -475,19 +505,6 @@ fn pop_up(s: &LiveShared, pose: glide_messages::Pose2, driven_m: f64, footprint:
     *slot = Some(ring);
 }
 
-/// The safety driver's engage: once PACMOD's firmware is known and it stands by.
-async fn engage_if_standing_by(s: &LiveShared) {
-    let Some(dbw) = s.vehicle_out.dbw.handle() else { return };
-    match dbw.call(DbwPeerMsg::Status, Duration::from_millis(200)).await {
-        Ok(status) if status.mode == Mode::Standby => {
-            tracing::info!("live world: engaging drive-by-wire");
-            s.vehicle_out.dbw.send(DbwPeerMsg::Input(DbwMsg::Request(OperatorRequest::Engage)));
-        }
-        Ok(_) => {}
-        Err(e) => tracing::debug!(error = %e, "live world: no drive-by-wire status"),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -533,7 +550,7 @@ mod tests {
             arrival_radius_m: 1.0,
             packets: None,
         };
-        let out = VehicleOut { senses: Arc::new(|_| {}), dbw: dbw.clone() };
+        let out = VehicleOut { senses: Arc::new(|_| {}), engage: engage_in_process(dbw.clone()) };
         let spec = SupervisorSpec::new(Strategy::OneForOne)
             .child(glide_drive_by_wire::actor::child(
                 dbw_cfg.clone(),

@@ -3,6 +3,7 @@
 pub(crate) mod ablation;
 pub(crate) mod check_config;
 pub(crate) mod detect;
+pub(crate) mod engage;
 pub(crate) mod figures;
 pub(crate) mod fleet;
 pub(crate) mod hold;

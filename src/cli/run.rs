@@ -83,7 +83,8 @@ async fn run(cfg: VehicleConfig, args: Args) -> ExitCode {
     // The socket first: a second process for the same vehicle must fail before it starts
     // any actuator.
     let socket = super::status::socket_of(&cfg, args.runtime_dir.clone());
-    let server = match ControlServer::bind(&socket, vehicle.tree.clone()) {
+    let control = Arc::new(crate::control::VehicleControl::new(vehicle.tree.clone(), vehicle.dbw.clone()));
+    let server = match ControlServer::bind(&socket, control) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");

@@ -1,5 +1,5 @@
 //! The fleet run's judge: folds what the launcher observes (each vehicle's `glide status`,
-//! the UAV twins' true positions) into the mission's progress, decides when it is over and
+//! the cart twin's world panel, the UAV twins' true positions) into the mission's progress, decides when it is over and
 //! writes the summary. Pure: observations and their times in, progress out.
 
 use glide_messages::Point2;
@@ -16,6 +16,8 @@ pub(crate) struct Observation {
     pub(crate) t_s: f64,
     /// Each vehicle's `glide status` (`None`: it did not answer).
     pub(crate) status: [Option<Value>; 3],
+    /// The cart twin's world panel: the cart's true pose, odometer and the world's judge.
+    pub(crate) cart: Option<Value>,
     /// The UAV twins' true positions, ENU metres (uav-search, uav-scout).
     pub(crate) uav_positions: [Option<[f64; 3]>; 2],
     /// Each vehicle process's restarts so far.
@@ -127,8 +129,7 @@ impl Judge {
 
     /// Take one observation; the verdict after it.
     pub(crate) fn observe(&mut self, o: &Observation) -> Verdict {
-        if let Some(ugv) = &o.status[0] {
-            let world = &ugv["panels"]["world"];
+        if let Some(world) = &o.cart {
             if let (Some(x), Some(y)) = (world["x"].as_f64(), world["y"].as_f64()) {
                 self.trajectories[0].push((o.t_s, [x, y, 0.0]));
             }
@@ -138,6 +139,8 @@ impl Judge {
             while self.reached_s.len() < reached {
                 self.reached_s.push(o.t_s);
             }
+        }
+        if let Some(ugv) = &o.status[0] {
             let mission = &ugv["panels"]["mission"];
             self.plans = mission["plans"].as_u64().unwrap_or(self.plans);
             self.obstacles_received = mission["obstacles"].as_u64().unwrap_or(self.obstacles_received);
@@ -339,16 +342,19 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn ugv(x: f64, victims: Value, reached: usize) -> Value {
+    fn ugv(victims: Value) -> Value {
         json!({
             "mode": "running",
             "actors": [],
             "panels": {
-                "world": { "x": x, "y": 10.0, "driven_m": x, "collisions": 0, "reached": vec![json!({}); reached] },
                 "mission": { "victims": victims, "plans": 2, "obstacles": 1 },
                 "link": { "sent": 5, "delivered": 3, "resent": 1, "rejected": { "duplicate": 2 }, "outbox": {} }
             }
         })
+    }
+
+    fn cart(x: f64, reached: usize) -> Value {
+        json!({ "x": x, "y": 10.0, "driven_m": x, "collisions": 0, "reached": vec![json!({}); reached] })
     }
 
     fn search(victims: u64) -> Value {
@@ -358,16 +364,18 @@ mod tests {
     #[test]
     fn the_mission_succeeds_when_every_victim_is_reached_and_detections_carry_their_error() {
         let mut j = Judge::new(vec![Point2::new(50.0, 50.0)], 100.0);
-        let o = |t_s, ugv_s, search_s| Observation {
+        let o = |t_s, (x, victims, reached), search_s| Observation {
             t_s,
-            status: [Some(ugv_s), Some(search_s), None],
+            status: [Some(ugv(victims)), Some(search_s), None],
+            cart: Some(cart(x, reached)),
             ..Default::default()
         };
-        assert_eq!(j.observe(&o(1.0, ugv(0.0, json!([]), 0), search(0))), Verdict::Running);
-        assert_eq!(j.observe(&o(2.0, ugv(1.0, json!([{ "x": 50.3, "y": 50.4 }]), 0), search(1))), Verdict::Running);
+        let seen = || json!([{ "x": 50.3, "y": 50.4 }]);
+        assert_eq!(j.observe(&o(1.0, (0.0, json!([]), 0), search(0))), Verdict::Running);
+        assert_eq!(j.observe(&o(2.0, (1.0, seen(), 0), search(1))), Verdict::Running);
         // The searcher restarted: its counter starts again from zero.
-        assert_eq!(j.observe(&o(3.0, ugv(2.0, json!([{ "x": 50.3, "y": 50.4 }]), 0), search(0))), Verdict::Running);
-        assert_eq!(j.observe(&o(4.0, ugv(3.0, json!([{ "x": 50.3, "y": 50.4 }]), 1), search(1))), Verdict::Succeeded);
+        assert_eq!(j.observe(&o(3.0, (2.0, seen(), 0), search(0))), Verdict::Running);
+        assert_eq!(j.observe(&o(4.0, (3.0, seen(), 1), search(1))), Verdict::Succeeded);
         let s = j.summary();
         assert_eq!(s.first_detection_s, Some(2.0));
         assert_eq!(s.reached_s, [4.0]);

@@ -1,10 +1,11 @@
 //! `glide fleet --simulate --world FILE`: the whole fleet on one host. The launcher runs
-//! the simulated world's UAV hardware (the two simulated PX4s and rendered cameras, see
-//! [`twins`]), starts the three vehicles as separate `glide run` processes that reach it
-//! over MAVLink/UDP and iceoryx2 and each other over the Zenoh link on loopback (the ground
-//! vehicle under `--simulate`, its cart and PACMOD in its own process), keeps them running
-//! as systemd would, judges the mission and writes its summary.
+//! the simulated world's hardware (the two simulated PX4s and rendered cameras, see
+//! [`twins`]; the cart and its PACMOD, see [`cart`]), starts the three vehicles as separate
+//! `glide run` processes that reach it over MAVLink/UDP, iceoryx2, CAN over UDP and the
+//! sensors' own UDP formats, and each other over the Zenoh link on loopback, keeps them
+//! running as systemd would, judges the mission and writes its summary.
 
+pub(crate) mod cart;
 pub(crate) mod chaos;
 pub(crate) mod judge;
 pub(crate) mod plan;
@@ -58,9 +59,17 @@ pub(crate) enum FleetError {
     /// No loopback port for a vehicle.
     #[error("{0}")]
     Port(#[from] glide_runtime::ports::NoFreePort),
-    /// A UAV's twin.
+    /// A vehicle's twin.
     #[error("twin: {0}")]
     Twin(#[from] twins::TwinError),
+    /// The shipped fleet file.
+    #[error("{}: {source}", path.display())]
+    FleetFile {
+        /// The file.
+        path: PathBuf,
+        /// Why it could not be read.
+        source: toml::de::Error,
+    },
     /// A twin's tree did not start.
     #[error("twin: {0}")]
     Start(String),
@@ -119,13 +128,25 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
         link: [port()?, port()?, port()?],
         proxy: [proxies[0].local_addr()?.port(), proxies[1].local_addr()?.port()],
         mavlink: [port()?, port()?],
+        can: [port()?, port()?],
+        senses: [port()?, port()?],
     };
+    let shipped = opts.config_dir.join(plan::FLEET_FILE);
+    let fleet = plan::fleet_file(&std::fs::read_to_string(&shipped)?, &world)
+        .map_err(|source| FleetError::FleetFile { path: shipped, source })?;
+    std::fs::write(opts.run_dir.join(plan::FLEET_FILE), fleet)?;
     let plans = plan::plan(&opts, &world, ports);
     let configs: Vec<VehicleConfig> =
         plans.iter().map(|p| VehicleConfig::load_with(&p.config, &p.settings)).collect::<Result<_, _>>()?;
 
-    // The UAVs' hardware first, as the aircraft are powered before their companions boot.
+    let sockets: Vec<PathBuf> = configs
+        .iter()
+        .map(|c| control::socket_path(Some(&opts.run_dir.join("rt")), &c.fleet.name, &c.vehicle.name))
+        .collect();
+    // The hardware first, as the vehicles are powered before their companions boot.
     let gnss = opts.gnss_sigma_m;
+    let cart = cart::build(&configs[0], ports.cart(), sockets[0].clone())?;
+    cart.tree.start().await.map_err(|e| FleetError::Start(format!("ugv: {e}")))?;
     let twins = vec![twins::build(&plans[1], &configs[1], gnss)?, twins::build(&plans[2], &configs[2], gnss)?];
     for t in &twins {
         t.tree.start().await.map_err(|e| FleetError::Start(format!("{}: {e}", t.name)))?;
@@ -146,10 +167,6 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
     tracing::info!(world = %world.name, run_dir = %opts.run_dir.display(), "fleet running");
     println!("fleet on {}: logs and results in {}", world.name, opts.run_dir.display());
 
-    let sockets: Vec<PathBuf> = configs
-        .iter()
-        .map(|c| control::socket_path(Some(&opts.run_dir.join("rt")), &c.fleet.name, &c.vehicle.name))
-        .collect();
     let mut judge = Judge::new(world.victims.clone(), timeout_s);
     let mut chaos = chaos::Chaos::new(chaos_on);
     let mut sampler = resources::Sampler::default();
@@ -164,7 +181,7 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
             _ = sigterm.recv() => { judge.stopped(); break Verdict::Stopped; }
             _ = sigint.recv() => { judge.stopped(); break Verdict::Stopped; }
         }
-        let observation = observe(started, &sockets, &twins, &kept).await;
+        let observation = observe(started, &sockets, (&cart, &twins), &kept).await;
         let verdict = judge.observe(&observation);
         sampler.sample("launcher", Some(std::process::id()));
         for k in &kept {
@@ -187,7 +204,7 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
         println!();
     }
     tracing::info!(?verdict, "fleet mission over; holding, then stopping the vehicles");
-    let held = hold(&sockets, &twins).await;
+    let held = hold(&sockets, &cart, &twins).await;
     stop_tx.send_replace(true);
     for t in tasks {
         let _ = t.await;
@@ -195,6 +212,7 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
     for t in &twins {
         let _ = t.tree.shutdown().await;
     }
+    let _ = cart.tree.shutdown().await;
     let report = Report {
         world: world.name.clone(),
         chaos: chaos_on,
@@ -221,9 +239,13 @@ pub(crate) async fn run(opts: FleetOptions, chaos_on: bool, timeout_s: f64) -> R
 const HOLD_TIMEOUT: Duration = Duration::from_secs(15);
 
 /// The operator's hold on every vehicle (`glide hold`): the cart brakes and holds, the UAVs
-/// hold position. Waits until each vehicle reports its safe state and each simulated PX4
-/// flies AUTO.LOITER (or [`HOLD_TIMEOUT`]); says how each stood.
-async fn hold(sockets: &[PathBuf], twins: &[twins::Twin]) -> std::collections::BTreeMap<String, String> {
+/// hold position. Waits until each vehicle reports its safe state, the cart's PACMOD brakes
+/// and each simulated PX4 flies AUTO.LOITER (or [`HOLD_TIMEOUT`]); says how each stood.
+async fn hold(
+    sockets: &[PathBuf],
+    cart: &cart::CartTwin,
+    twins: &[twins::Twin],
+) -> std::collections::BTreeMap<String, String> {
     let asked = sockets.to_vec();
     let answers = tokio::task::spawn_blocking(move || {
         asked.iter().map(|s| control::request(s, &Request::Hold, STATUS_TIMEOUT)).collect::<Vec<_>>()
@@ -264,12 +286,15 @@ async fn hold(sockets: &[PathBuf], twins: &[twins::Twin]) -> std::collections::B
                     .unwrap_or_default()
             })
             .collect();
-        let all = modes.iter().all(|m| m == "safe_state") && px4.iter().all(|m| m == "Loiter");
+        let brake = cart.world_panel().and_then(|p| p["brake"].as_f64()).unwrap_or(0.0);
+        let all = modes.iter().all(|m| m == "safe_state") && px4.iter().all(|m| m == "Loiter") && brake > 0.0;
         if all || Instant::now() >= end {
             let mut held = std::collections::BTreeMap::new();
             for (i, name) in judge::VEHICLES.iter().enumerate() {
                 let mut how = modes.get(i).cloned().unwrap_or_default();
-                if i > 0 {
+                if i == 0 {
+                    how = format!("{how}, PACMOD brake {brake:.2}");
+                } else {
                     how = format!("{how}, PX4 {}", px4.get(i - 1).map_or("?", String::as_str));
                 }
                 held.insert(name.to_string(), how);
@@ -284,7 +309,7 @@ async fn hold(sockets: &[PathBuf], twins: &[twins::Twin]) -> std::collections::B
 async fn observe(
     started: Instant,
     sockets: &[PathBuf],
-    twins: &[twins::Twin],
+    (cart, twins): (&cart::CartTwin, &[twins::Twin]),
     kept: &[processes::Kept],
 ) -> Observation {
     let sockets = sockets.to_vec();
@@ -297,6 +322,7 @@ async fn observe(
     for (i, r) in status.into_iter().enumerate().take(3) {
         o.status[i] = r.filter(|r| r.ok).and_then(|r| serde_json::to_value(r.status?).ok());
     }
+    o.cart = cart.world_panel();
     for (i, t) in twins.iter().enumerate().take(2) {
         o.uav_positions[i] = t.pose().map(|p| p.position_enu_m);
     }

@@ -40,9 +40,38 @@ pub(crate) struct Ports {
     pub(crate) proxy: [u16; 2],
     /// MAVLink (the companion's `udpin` port): uav-search, uav-scout.
     pub(crate) mavlink: [u16; 2],
+    /// The ground vehicle's CAN-over-UDP tunnel: its end, the simulated PACMOD's end.
+    pub(crate) can: [u16; 2],
+    /// The ground vehicle's pose source (NMEA) and LiDAR driver (VLP-32C packets).
+    pub(crate) senses: [u16; 2],
 }
 
-/// One vehicle process of the run.
+impl Ports {
+    /// Where the cart's twin and the ground vehicle meet.
+    pub(crate) fn cart(&self) -> crate::fleet::cart::CartAddrs {
+        let at = |port: u16| std::net::SocketAddr::from(([127, 0, 0, 1], port));
+        crate::fleet::cart::CartAddrs {
+            vehicle_can: at(self.can[0]),
+            pacmod_can: at(self.can[1]),
+            nmea: at(self.senses[0]),
+            lidar: at(self.senses[1]),
+        }
+    }
+}
+
+/// The run's fleet file: the shipped one's text with the world's operating area (every
+/// vehicle of the run names it).
+pub(crate) fn fleet_file(shipped: &str, world: &World) -> Result<String, toml::de::Error> {
+    let mut fleet: toml::Table = toml::from_str(shipped)?;
+    fleet.remove("area_wgs84_deg");
+    let area: Vec<toml::Value> =
+        world.area.vertices().iter().map(|p| toml::Value::Array(vec![p.x.into(), p.y.into()])).collect();
+    fleet.insert("area_enu_m".into(), toml::Value::Array(area));
+    Ok(format!("# The fleet of one `glide fleet` run: the shipped fleet with the world's area.\n{fleet}"))
+}
+
+/// One vehicle process of the run: `glide run` as on the vehicle, against the launcher's
+/// simulated hardware.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct VehiclePlan {
     /// The vehicle's name.
@@ -51,9 +80,6 @@ pub(crate) struct VehiclePlan {
     pub(crate) role: Role,
     /// Its shipped config file.
     pub(crate) config: PathBuf,
-    /// `--simulate` (the ground vehicle: its cart and PACMOD live in its process). The UAVs
-    /// run as on the aircraft, against the launcher's simulated PX4s and cameras.
-    pub(crate) simulate: bool,
     /// The `--set` settings.
     pub(crate) settings: Vec<String>,
     /// Where its twin starts: `[x, y, heading_deg]` (for a UAV, hovering at its altitude).
@@ -84,6 +110,7 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
             format!("link.connect=[{}, {}]", tcp(connect[0]), tcp(connect[1])),
             format!("shm.prefix=\"glide/fleet-{}/{name}\"", run_tag(&opts.run_dir)),
             format!("live.world={}", toml_str(&opts.world)),
+            format!("fleet={}", toml_str(&opts.run_dir.join(FLEET_FILE))),
         ]
     };
     let s = world.start;
@@ -114,7 +141,19 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
     };
 
     let mut ugv = common("ugv", ugv_port, [ugv_to_search, scout_port]);
-    ugv.extend(["live.announce_victims=false".into(), format!("scout_tasking.altitude_m={}", opts.scout_altitude_m)]);
+    ugv.extend([
+        "live.announce_victims=false".into(),
+        format!("scout_tasking.altitude_m={}", opts.scout_altitude_m),
+        // The cart as the launcher simulates it: PACMOD through a CAN-over-UDP tunnel, the
+        // GNSS receiver's NMEA and the VLP-32C's packets over UDP.
+        format!(
+            "drive_by_wire.can_over_udp={{ bind = \"127.0.0.1:{}\", peer = \"127.0.0.1:{}\" }}",
+            ports.can[0], ports.can[1]
+        ),
+        "pose_source.kind=\"nmea-udp\"".into(),
+        format!("pose_source.bind=\"127.0.0.1:{}\"", ports.senses[0]),
+        format!("lidar.bind=\"127.0.0.1:{}\"", ports.senses[1]),
+    ]);
 
     let mut search = common("uav-search", search_port, [search_to_ugv, scout_port]);
     search.extend(camera.clone());
@@ -143,20 +182,11 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
     let file = |name: &str| opts.config_dir.join(format!("{name}.toml"));
     let start = [s.x, s.y, s.heading_rad.to_degrees()];
     vec![
-        VehiclePlan {
-            name: "ugv".into(),
-            role: Role::Ugv,
-            config: file("ugv"),
-            simulate: true,
-            settings: ugv,
-            start,
-            altitude_m: 0.0,
-        },
+        VehiclePlan { name: "ugv".into(), role: Role::Ugv, config: file("ugv"), settings: ugv, start, altitude_m: 0.0 },
         VehiclePlan {
             name: "uav-search".into(),
             role: Role::UavSearch,
             config: file("uav-search"),
-            simulate: false,
             settings: search,
             start: [s.x + 2.0, s.y, start[2]],
             altitude_m: opts.search_altitude_m,
@@ -165,13 +195,15 @@ pub(crate) fn plan(opts: &FleetOptions, world: &World, ports: Ports) -> Vec<Vehi
             name: "uav-scout".into(),
             role: Role::UavScout,
             config: file("uav-scout"),
-            simulate: false,
             settings: scout,
             start: [s.x - 2.0, s.y, start[2]],
             altitude_m: opts.scout_altitude_m,
         },
     ]
 }
+
+/// The run's fleet file's name in the run directory.
+pub(crate) const FLEET_FILE: &str = "fleet.toml";
 
 /// `path` as a TOML basic string (JSON's escapes are TOML's).
 fn toml_str(path: &Path) -> String {
@@ -214,7 +246,15 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let opts = options(dir.path());
         let world = World::load(&opts.world).unwrap();
-        let ports = Ports { link: [1001, 1002, 1003], proxy: [1004, 1005], mavlink: [1006, 1007] };
+        let ports = Ports {
+            link: [1001, 1002, 1003],
+            proxy: [1004, 1005],
+            mavlink: [1006, 1007],
+            can: [1008, 1009],
+            senses: [1010, 1011],
+        };
+        let shipped = std::fs::read_to_string(opts.config_dir.join("fleet.toml")).unwrap();
+        std::fs::write(dir.path().join(FLEET_FILE), fleet_file(&shipped, &world).unwrap()).unwrap();
         let vehicles = plan(&opts, &world, ports);
         assert_eq!(vehicles.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(), ["ugv", "uav-search", "uav-scout"]);
         let cfgs: Vec<VehicleConfig> = vehicles
@@ -233,6 +273,15 @@ mod tests {
         assert_eq!(cfgs[2].link.connect, ["tcp/127.0.0.1:1001", "tcp/127.0.0.1:1002"]);
         assert!(!cfgs[0].live.announce_victims, "the ground vehicle learns victims from the search");
         assert_eq!(cfgs[0].live.senses, glide_sim_live::Senses::Packets, "the cart's own pose source and LiDAR run");
+        // The ground vehicle reaches the cart's twin through the tunnel and the sensors' ports.
+        let tunnel = cfgs[0].drive_by_wire.can_over_udp.as_ref().expect("the CAN tunnel");
+        assert_eq!((tunnel.bind.as_str(), tunnel.peer.as_str()), ("127.0.0.1:1008", "127.0.0.1:1009"));
+        assert_eq!(cfgs[0].pose_source.bind, "127.0.0.1:1010");
+        assert_eq!(cfgs[0].lidar.bind, "127.0.0.1:1011");
+        // The run's fleet file gives everyone the world's operating area.
+        for cfg in &cfgs {
+            assert_eq!(cfg.area().map(|a| a.vertices().to_vec()), Some(world.area.vertices().to_vec()));
+        }
         assert!(cfgs[1].autopilot.mission.enabled && !cfgs[1].autopilot.offboard.enabled);
         assert!(cfgs[1].detection.enabled && cfgs[2].detection.enabled);
         assert_eq!((cfgs[1].camera.width, cfgs[1].camera.height), (640, 360));

@@ -60,9 +60,6 @@ impl Kept {
 pub(crate) fn command_line(plan: &VehiclePlan) -> Vec<String> {
     let mut args: Vec<String> = crate::log_args();
     args.push("run".into());
-    if plan.simulate {
-        args.push("--simulate".into());
-    }
     args.extend(["--config".into(), plan.config.display().to_string()]);
     for s in &plan.settings {
         args.extend(["--set".into(), s.clone()]);

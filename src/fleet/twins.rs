@@ -46,7 +46,7 @@ pub(crate) enum TwinError {
 }
 
 /// A twin's tree has nothing to hold: the simulated aircraft flies on its own.
-struct NoSafeState;
+pub(crate) struct NoSafeState;
 
 impl SafeState for NoSafeState {
     fn name(&self) -> &str {

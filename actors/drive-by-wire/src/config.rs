@@ -1,5 +1,7 @@
 //! `DriveByWireConfig`: the `[drive_by_wire]` section of a UGV's config.
 
+use std::net::{AddrParseError, SocketAddr};
+
 use glide_params::{Validate, Validator};
 use serde::{Deserialize, Serialize};
 
@@ -38,6 +40,32 @@ pub struct DriveByWireConfig {
     pub brake_deadband_mps: f64,
     /// Write every frame sent and received to this candump -L log (none: no log).
     pub candump_log: Option<String>,
+    /// PACMOD's CAN bus through a cannelloni tunnel (UDP) instead of the SocketCAN
+    /// `interface`: the local address to bind and the tunnel's far end.
+    pub can_over_udp: Option<CanOverUdp>,
+}
+
+/// The two ends of a cannelloni tunnel (`[drive_by_wire.can_over_udp]`), each an IP address
+/// and port such as `0.0.0.0:20000` or `[::1]:20000`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CanOverUdp {
+    /// The local address to bind.
+    pub bind: String,
+    /// The tunnel's far end (a `cannelloni` gateway, or the simulated PACMOD).
+    pub peer: String,
+}
+
+impl CanOverUdp {
+    /// [`CanOverUdp::bind`], parsed.
+    pub fn bind_addr(&self) -> Result<SocketAddr, AddrParseError> {
+        self.bind.parse()
+    }
+
+    /// [`CanOverUdp::peer`], parsed.
+    pub fn peer_addr(&self) -> Result<SocketAddr, AddrParseError> {
+        self.peer.parse()
+    }
 }
 
 impl Default for DriveByWireConfig {
@@ -58,6 +86,7 @@ impl Default for DriveByWireConfig {
             brake_kp: 0.4,
             brake_deadband_mps: 0.15,
             candump_log: None,
+            can_over_udp: None,
         }
     }
 }
@@ -89,6 +118,18 @@ impl Validate for DriveByWireConfig {
         v.range("speed_ki", self.speed_ki, 0.0, 10.0);
         v.range("brake_kp", self.brake_kp, 0.0, 10.0);
         v.range("brake_deadband_mps", self.brake_deadband_mps, 0.0, 1.0);
+        if let Some(udp) = &self.can_over_udp {
+            v.check(
+                "can_over_udp.bind",
+                udp.bind_addr().is_ok(),
+                "expected an IP address and port, e.g. 0.0.0.0:20000",
+            );
+            v.check(
+                "can_over_udp.peer",
+                udp.peer_addr().is_ok_and(|a| a.port() != 0),
+                "expected an IP address and a port other than 0, e.g. 192.168.1.20:20000",
+            );
+        }
         // Frames of one period must fit in it with their gaps.
         let frames_per_period = 8;
         v.check(
@@ -113,5 +154,35 @@ mod tests {
         bad.validate(&mut v);
         let keys: Vec<String> = v.into_problems().into_iter().map(|(k, _)| k).collect();
         assert!(keys.contains(&"deadman_brake".to_owned()) && keys.contains(&"min_frame_gap_us".to_owned()));
+    }
+
+    fn problems(cfg: &DriveByWireConfig) -> Vec<String> {
+        let mut v = Validator::new();
+        cfg.validate(&mut v);
+        v.into_problems().into_iter().map(|(k, _)| k).collect()
+    }
+
+    #[test]
+    fn can_over_udp_takes_two_socket_addresses_and_nothing_else() {
+        let json = r#"{"can_over_udp": {"bind": "0.0.0.0:20000", "peer": "[fd00::2]:20000"}}"#;
+        let cfg: DriveByWireConfig = serde_json::from_str(json).expect("valid section");
+        let udp = cfg.can_over_udp.as_ref().expect("set");
+        assert_eq!(udp.bind_addr(), Ok("0.0.0.0:20000".parse().unwrap()));
+        assert_eq!(udp.peer_addr(), Ok("[fd00::2]:20000".parse().unwrap()));
+        assert!(problems(&cfg).is_empty(), "{:?}", problems(&cfg));
+        assert_eq!(DriveByWireConfig::default().can_over_udp, None);
+
+        let bad = |bind: &str, peer: &str| DriveByWireConfig {
+            can_over_udp: Some(CanOverUdp { bind: bind.into(), peer: peer.into() }),
+            ..DriveByWireConfig::default()
+        };
+        assert_eq!(problems(&bad("localhost:20000", "10.0.0.2:20000")), ["can_over_udp.bind"]);
+        assert_eq!(problems(&bad("0.0.0.0:20000", "10.0.0.2")), ["can_over_udp.peer"]);
+        assert_eq!(problems(&bad("0.0.0.0:20000", "10.0.0.2:0")), ["can_over_udp.peer"]);
+
+        let unknown = r#"{"can_over_udp": {"bind": "0.0.0.0:1", "peer": "10.0.0.2:1", "port": 3}}"#;
+        assert!(serde_json::from_str::<DriveByWireConfig>(unknown).is_err());
+        let missing = r#"{"can_over_udp": {"bind": "0.0.0.0:1"}}"#;
+        assert!(serde_json::from_str::<DriveByWireConfig>(missing).is_err());
     }
 }

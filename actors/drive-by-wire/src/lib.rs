@@ -1,8 +1,10 @@
 //! Drive-by-wire: the only way the runtime touches the ground vehicle.
 //!
 //! * [`codec`]: PACMOD 3 messages to and from CAN frames (pure, checked against the DBC).
-//! * [`bus`]: the async [`bus::CanBus`] trait, its SocketCAN implementation, candump logs.
-//! * [`sim_pacmod`]: the simulator's PACMOD, steppable synchronously or as a `CanBus`.
+//! * [`bus`]: the async [`bus::CanBus`] trait, its SocketCAN and CAN-over-UDP (cannelloni)
+//!   implementations, candump logs.
+//! * [`sim_pacmod`]: the simulator's PACMOD, steppable synchronously, as a `CanBus`, or
+//!   served at the far end of a CAN-over-UDP tunnel.
 //! * [`core`]: the pure state machine [`core::DriveByWire`]: firmware check, enable sequence,
 //!   safety envelope, deadman and faults. The lock-step simulator steps it directly.
 //! * [`actor`]: the thin shell running the core at 30 Hz over a `CanBus`.

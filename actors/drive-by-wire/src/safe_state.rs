@@ -24,6 +24,7 @@ use std::time::{Duration, Instant};
 
 use socketcan::{CanFrame, CanSocket, Socket};
 
+pub use crate::bus::BlockingUdpCan;
 use crate::bus::{BusError, Direction, FrameObserver};
 use crate::codec::PacmodFrame;
 use crate::core::{DbwInputs, DriveByWire};
@@ -37,7 +38,8 @@ pub trait BlockingBus {
     fn send(&mut self, frame: &PacmodFrame, now_us: u64) -> Result<(), BusError>;
 }
 
-/// A non-blocking SocketCAN socket.
+/// A non-blocking SocketCAN socket. ([`BlockingUdpCan`] is the same over a cannelloni
+/// tunnel.)
 #[derive(Debug)]
 pub struct BlockingSocketCan {
     iface: String,

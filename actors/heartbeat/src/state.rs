@@ -42,6 +42,12 @@ impl StateBoard {
         *self.inner.lock().unwrap_or_else(|p| p.into_inner()) = s;
     }
 
+    /// Change where the vehicle is and how it moves, keeping the mode.
+    pub fn set_motion(&self, pose: Pose2, altitude_m: f32, velocity_mps: [f32; 3]) {
+        let mut s = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        (s.pose, s.altitude_m, s.velocity_mps) = (pose, altitude_m, velocity_mps);
+    }
+
     /// Change only the mode.
     pub fn set_mode(&self, mode: VehicleMode) {
         self.inner.lock().unwrap_or_else(|p| p.into_inner()).mode = mode;

@@ -26,6 +26,9 @@ pub enum Request {
     Reset,
     /// The operator's hold: engage the safe state now.
     Hold,
+    /// The safety driver's engage: a ground vehicle's drive-by-wire takes control of the
+    /// vehicle (PACMOD's own checks still apply).
+    Engage,
 }
 
 /// Why a request line was rejected.
@@ -68,10 +71,13 @@ pub fn parse_request(line: &[u8]) -> Result<Request, RequestError> {
         ("status", None) => Ok(Request::Status),
         ("reset", None) => Ok(Request::Reset),
         ("hold", None) => Ok(Request::Hold),
+        ("engage", None) => Ok(Request::Engage),
         ("kill", Some(path)) if valid_path(&path) => Ok(Request::Kill { path }),
         ("kill", Some(path)) => Err(RequestError::InvalidPath(path.chars().take(64).collect())),
         ("kill", None) => Err(RequestError::Malformed("`kill` needs a `path`".into())),
-        ("status" | "reset" | "hold", Some(_)) => Err(RequestError::Malformed(format!("`{}` takes no `path`", raw.op))),
+        ("status" | "reset" | "hold" | "engage", Some(_)) => {
+            Err(RequestError::Malformed(format!("`{}` takes no `path`", raw.op)))
+        }
         (op, _) => Err(RequestError::Malformed(format!("unknown op `{}`", op.chars().take(32).collect::<String>()))),
     }
 }
@@ -121,8 +127,9 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn parses_the_three_requests() {
+    fn parses_every_request() {
         assert_eq!(parse_request(br#"{"op":"status"}"#), Ok(Request::Status));
+        assert_eq!(parse_request(br#"{"op":"engage"}"#), Ok(Request::Engage));
         assert_eq!(parse_request(b"{\"op\":\"reset\"}\n"), Ok(Request::Reset));
         assert_eq!(parse_request(b"{\"op\":\"hold\"}"), Ok(Request::Hold));
         assert_eq!(
@@ -134,6 +141,7 @@ mod tests {
     #[test]
     fn rejects_bad_input() {
         assert!(matches!(parse_request(br#"{"op":"status","x":1}"#), Err(RequestError::Malformed(_))));
+        assert!(matches!(parse_request(br#"{"op":"engage","path":"ugv"}"#), Err(RequestError::Malformed(_))));
         assert!(matches!(parse_request(br#"{"op":"format_disk"}"#), Err(RequestError::Malformed(_))));
         assert!(matches!(parse_request(b"\xff\xfe"), Err(RequestError::NotUtf8)));
         assert!(matches!(parse_request(br#"{"op":"kill","path":"a//b"}"#), Err(RequestError::InvalidPath(_))));

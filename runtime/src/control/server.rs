@@ -40,6 +40,7 @@ impl ControlHandler for SupervisionTree {
                     Ok(()) => Response::done(),
                     Err(e) => Response::refused(e.to_string()),
                 },
+                Request::Engage => Response::refused("this vehicle has no drive-by-wire to engage"),
             }
         })
     }

@@ -1,8 +1,9 @@
 //! The drive-by-wire child of a vehicle's tree and its brake-hold safe state.
 //!
 //! One PACMOD per vehicle, whatever the incarnation: under [`Hardware::Real`] each
-//! incarnation opens the configured SocketCAN interface; under [`Hardware::Simulated`] all
-//! incarnations, the live world and the brake hold share one [`SimPacmod`] on one clock.
+//! incarnation opens the configured SocketCAN interface (or cannelloni tunnel); under
+//! [`Hardware::Simulated`] all incarnations, the live world and the brake hold share one
+//! [`SimPacmod`] on one clock.
 //! The [`FirmwareMemory`] is made once here, so a restarted actor resumes (keeps braking an
 //! enabled PACMOD) within PACMOD's 100 ms timeout. The child restarts with
 //! [`Backoff::NONE`]: while it is down nobody commands the brake.
@@ -13,8 +14,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
 use crate::actor::{DbwActorMsg, DriveByWireActor, DriveByWireArgs, FirmwareMemory, SafeStateProbe};
-use crate::bus::{open_bus, BusError, DbwBus, FrameObserver, LoggedBus, VehicleBus};
+use crate::bus::{open_bus, BlockingUdpCan, BusError, DbwBus, FrameObserver, LoggedBus, VehicleBus};
 use crate::codec::PacmodFrame;
+use crate::config::CanOverUdp;
 use crate::core::DriveByWire;
 use crate::safe_state::{BlockingBus, BlockingSocketCan, BrakeHold, ObservedBus};
 use crate::sim_pacmod::{SimPacmod, SimPacmodBus, SimPacmodScript};
@@ -46,8 +48,16 @@ impl SharedPacmod {
         self.pacmod.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn now_us(&self) -> u64 {
+    /// Its clock: µs since [`SharedPacmod::start`], the time every user of this PACMOD hands
+    /// to [`SimPacmod::handle_frame`] and [`SimPacmod::reports`].
+    pub fn now_us(&self) -> u64 {
         self.start.elapsed().as_micros() as u64
+    }
+
+    /// Its clock's origin (µs 0) on tokio's clock: reports fall due at
+    /// `start() + next_report_us()`.
+    pub fn start(&self) -> Instant {
+        self.start
     }
 
     fn bus(&self) -> SimPacmodBus {
@@ -149,8 +159,10 @@ pub struct UgvBrakeHold {
 }
 
 impl UgvBrakeHold {
-    /// The hold for this vehicle: on `sim` when simulated, else on the configured SocketCAN
-    /// interface.
+    /// The hold for this vehicle: on `sim` when simulated, else on the configured cannelloni
+    /// tunnel (`can_over_udp`) or SocketCAN interface. The tunnel binds the actor's address:
+    /// the safe state engages before the tree's actors are stopped, so the hold tries again
+    /// every period until the actor has let it go (braking itself until then).
     pub fn new(cfg: DriveByWireConfig, ugv: UgvParams, memory: FirmwareMemory, sim: Option<SharedPacmod>) -> Self {
         Self { cfg, ugv, memory, sim, frames: None }
     }
@@ -179,14 +191,48 @@ impl SafeState for UgvBrakeHold {
         let core = self.memory.core(self.cfg.clone(), self.ugv.clone());
         match &self.sim {
             Some(sim) => self.run(SharedPacmodBlocking(sim.clone()), core, reset),
-            None => match BlockingSocketCan::open(&core.config().interface) {
-                Ok(bus) => self.run(bus, core, reset),
-                Err(e) => {
-                    // Nothing to brake with: PACMOD reverts to manual within 100 ms.
-                    tracing::error!(error = %e, "brake hold: no CAN bus; PACMOD reverts to manual");
-                    reset.wait();
+            None => match &core.config().can_over_udp {
+                Some(udp) => {
+                    let period = Duration::from_micros(core.config().period_us());
+                    if let Some(bus) = open_udp_hold(udp, period, reset) {
+                        self.run(bus, core, reset);
+                    }
                 }
+                None => match BlockingSocketCan::open(&core.config().interface) {
+                    Ok(bus) => self.run(bus, core, reset),
+                    Err(e) => {
+                        // Nothing to brake with: PACMOD reverts to manual within 100 ms.
+                        tracing::error!(error = %e, "brake hold: no CAN bus; PACMOD reverts to manual");
+                        reset.wait();
+                    }
+                },
             },
+        }
+    }
+}
+
+/// The hold's end of the tunnel, once it can be bound: until the drive-by-wire actor is
+/// stopped its bus holds the address (and it brakes itself, seeing the safe state), so try
+/// every `period` until then; `None` if the operator resets first.
+fn open_udp_hold(udp: &CanOverUdp, period: Duration, reset: &OperatorReset) -> Option<BlockingUdpCan> {
+    let mut failing = false;
+    loop {
+        match BlockingUdpCan::from_config(udp) {
+            Ok(bus) => {
+                if failing {
+                    tracing::info!(bind = %udp.bind, "brake hold: CAN-over-UDP address bound");
+                }
+                return Some(bus);
+            }
+            Err(e) => {
+                if !failing {
+                    tracing::warn!(error = %e, "brake hold: CAN-over-UDP address not free yet; trying every period");
+                    failing = true;
+                }
+                if reset.wait_timeout(period) {
+                    return None;
+                }
+            }
         }
     }
 }

@@ -1,15 +1,26 @@
 //! The CAN bus the drive-by-wire actor talks through.
 //!
 //! `embedded_can` has no async traits, so [`CanBus`] is ours: an async send / receive over
-//! any [`embedded_can::Frame`]. [`SocketCanBus`] is the real one (SocketCAN through tokio,
-//! with bus-off detection and recovery); [`crate::sim_pacmod::SimPacmodBus`] is the
-//! simulator's. [`LoggedBus`] wraps either, writes every frame to a [`CandumpWriter`]
-//! (`candump -L` format) and shows it to a [`FrameObserver`] if given; [`replay`] reads such a log back through the decoder.
+//! any [`embedded_can::Frame`]. Three transports implement it:
+//!
+//! * [`SocketCanBus`]: the real bus (SocketCAN through tokio, with bus-off detection and
+//!   recovery);
+//! * [`UdpCanBus`]: CAN over UDP in the [`cannelloni`] format, to a `cannelloni` gateway on a
+//!   real bus or to the simulated PACMOD of another process
+//!   ([`crate::sim_pacmod::serve_udp`]); [`BlockingUdpCan`] is its twin for the brake hold;
+//! * [`crate::sim_pacmod::SimPacmodBus`]: the simulator's PACMOD in the same process.
+//!
+//! [`DbwBus`] is whichever the config asks for. [`LoggedBus`] wraps a bus, writes every frame
+//! to a [`CandumpWriter`] (`candump -L` format) and shows it to a [`FrameObserver`] if given;
+//! [`replay`] reads such a log back through the decoder.
 
 mod candump;
+pub mod cannelloni;
 mod logged;
 #[cfg(feature = "shell")]
 mod socket;
+#[cfg(feature = "shell")]
+mod udp;
 #[cfg(feature = "shell")]
 mod vehicle;
 
@@ -17,6 +28,8 @@ pub use candump::{replay, CandumpWriter, ReplayError, ReplayedFrame};
 pub use logged::{Direction, FrameObserver, LoggedBus};
 #[cfg(feature = "shell")]
 pub use socket::SocketCanBus;
+#[cfg(feature = "shell")]
+pub use udp::{BlockingUdpCan, UdpCanBus};
 #[cfg(feature = "shell")]
 pub use vehicle::{open_bus, DbwBus, OpenBusError, VehicleBus};
 

@@ -1,19 +1,23 @@
-//! The bus the actor is built with: SocketCAN or the simulated PACMOD, behind one type, with
-//! the candump log the config asks for.
+//! The bus the actor is built with: SocketCAN, a cannelloni tunnel (UDP) or the simulated
+//! PACMOD, behind one type, with the candump log the config asks for.
 
 use std::fs::OpenOptions;
 use std::io::{self, BufWriter, Write};
 
-use super::{BusError, CanBus, LoggedBus, SocketCanBus};
+use super::{BusError, CanBus, LoggedBus, SocketCanBus, UdpCanBus};
 use crate::codec::PacmodFrame;
 use crate::config::DriveByWireConfig;
 use crate::sim_pacmod::{SimPacmod, SimPacmodBus};
 
-/// The real bus or the simulated one (`glide run --simulate`), carrying codec frames.
+/// The real bus, a tunnel to one, or the simulated one (`glide run --simulate`), carrying
+/// codec frames.
 #[derive(Debug)]
 pub enum DbwBus {
     /// SocketCAN.
     Real(SocketCanBus),
+    /// A cannelloni tunnel (`can_over_udp`): to a gateway on the real bus, or to the
+    /// simulated PACMOD of another process.
+    Udp(UdpCanBus),
     /// The simulated PACMOD.
     Simulated(SimPacmodBus),
 }
@@ -24,6 +28,7 @@ impl CanBus for DbwBus {
     fn interface(&self) -> &str {
         match self {
             DbwBus::Real(b) => b.interface(),
+            DbwBus::Udp(b) => b.interface(),
             DbwBus::Simulated(b) => b.interface(),
         }
     }
@@ -31,6 +36,7 @@ impl CanBus for DbwBus {
     async fn send(&mut self, frame: &PacmodFrame) -> Result<(), BusError> {
         match self {
             DbwBus::Real(b) => b.send(&frame.to_frame()).await,
+            DbwBus::Udp(b) => b.send(frame).await,
             DbwBus::Simulated(b) => b.send(frame).await,
         }
     }
@@ -43,6 +49,8 @@ impl CanBus for DbwBus {
                     return Ok(f);
                 }
             },
+            // Frames not PACMOD's are skipped by the decoder.
+            DbwBus::Udp(b) => b.recv().await,
             DbwBus::Simulated(b) => b.recv().await,
         }
     }
@@ -68,12 +76,14 @@ pub enum OpenBusError {
     },
 }
 
-/// Open the configured interface, or wrap `simulated` when given; log to `cfg.candump_log`
-/// (appending) when set.
+/// Wrap `simulated` when given, else open the cannelloni tunnel when `cfg.can_over_udp` is
+/// set (call within a tokio runtime), else the SocketCAN `interface`; log to
+/// `cfg.candump_log` (appending) when set.
 pub fn open_bus(cfg: &DriveByWireConfig, simulated: Option<SimPacmod>) -> Result<VehicleBus, OpenBusError> {
-    let bus = match simulated {
-        Some(sim) => DbwBus::Simulated(SimPacmodBus::new(sim)),
-        None => DbwBus::Real(SocketCanBus::open(&cfg.interface)?),
+    let bus = match (simulated, &cfg.can_over_udp) {
+        (Some(sim), _) => DbwBus::Simulated(SimPacmodBus::new(sim)),
+        (None, Some(udp)) => DbwBus::Udp(UdpCanBus::from_config(udp)?),
+        (None, None) => DbwBus::Real(SocketCanBus::open(&cfg.interface)?),
     };
     let out: Box<dyn Write + Send> = match &cfg.candump_log {
         Some(path) => {

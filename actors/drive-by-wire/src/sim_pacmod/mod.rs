@@ -3,7 +3,9 @@
 //! [`SimPacmod`] is pure and steppable: the lock-step simulator calls
 //! [`SimPacmod::handle_frame`] with every frame the drive-by-wire core emits and
 //! [`SimPacmod::reports`] each tick; [`SimPacmodBus`] wraps it as a [`crate::bus::CanBus`] on
-//! tokio's clock for the actor shell. It models what the safety rules depend on:
+//! tokio's clock for the actor shell; [`serve_udp`] serves a shared one at the far end of a
+//! cannelloni tunnel, for a drive-by-wire actor in another process. It models what the
+//! safety rules depend on:
 //!
 //! * a system is enabled only while ENABLE commands keep arriving (~100 ms timeout) and the
 //!   system is ready, no fault is active, the e-stop is released, no override is latched,
@@ -16,9 +18,13 @@
 
 #[cfg(feature = "shell")]
 mod bus;
+#[cfg(feature = "shell")]
+mod udp;
 
 #[cfg(feature = "shell")]
 pub use bus::SimPacmodBus;
+#[cfg(feature = "shell")]
+pub use udp::serve_udp;
 
 use crate::codec::{
     self, ComponentRpt, EstopRpt, FirmwareVersion, Gear, GearReading, GlobalRpt2, Message, PacmodFrame, Pedal,
