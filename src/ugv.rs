@@ -16,7 +16,7 @@ use glide_mapping::actor::MappingMsg;
 use glide_mapping::grid_service::GridOut;
 use glide_mapping::node::GridUpdate;
 use glide_messages::local::Plan;
-use glide_messages::wire::WireMessage;
+use glide_messages::wire::{VehicleMode, WireMessage};
 use glide_messages::{Area, Point2, VehicleId};
 use glide_ordering::actor::OrderingMsg;
 use glide_ordering::node::OrderUpdate;
@@ -315,6 +315,20 @@ pub(crate) fn children(
     children_with(cfg, link, hardware, boot_epoch, board, true, recording)
 }
 
+/// What the vehicle state message says the cart is doing, from drive-by-wire's mode: by
+/// wire under autonomy, a human driving after an override, standing by otherwise (the safe
+/// state stops the heartbeat with the rest of the tree).
+fn vehicle_mode(mode: glide_drive_by_wire::core::Mode) -> VehicleMode {
+    use glide_drive_by_wire::core::Mode;
+    match mode {
+        Mode::Engaged => VehicleMode::Autonomous,
+        Mode::Overridden => VehicleMode::Manual,
+        Mode::AwaitingFirmware | Mode::FirmwareRejected | Mode::Standby | Mode::Resuming | Mode::Engaging => {
+            VehicleMode::Standby
+        }
+    }
+}
+
 /// Whether the fleet has a terrain scout.
 fn has_scout(cfg: &VehicleConfig) -> bool {
     cfg.fleet.vehicles.iter().any(|v| v.role == Role::UavScout)
@@ -367,8 +381,12 @@ pub(crate) fn children_with(
     let sim = (hardware == Hardware::Simulated).then(SharedPacmod::new);
 
     let frames = recording.as_ref().and_then(|r| r.pacmod_frames());
-    let mut children =
-        vec![dbw::child(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory.clone(), sim.clone(), frames.clone())];
+    let modes: dbw::ModeObserver = {
+        let board = board.clone();
+        Arc::new(move |m| board.set_mode(vehicle_mode(m)))
+    };
+    let (dbw_cfg, ugv) = (cfg.drive_by_wire.clone(), cfg.ugv.clone());
+    let mut children = vec![dbw::child(dbw_cfg, ugv, memory.clone(), sim.clone(), frames.clone(), Some(modes))];
     let own_senses = senses::plan(cfg, hardware, world);
     if let (Some(sim), true) = (&sim, world) {
         let setup = glide_sim_live::WorldSetup {
@@ -464,4 +482,19 @@ pub(crate) fn children_with(
     children.push(crate::inbox::child(link, Arc::new(move |msg| p.source(UgvOutput::Fleet(msg)))));
     let brake_hold = UgvBrakeHold::new(cfg.drive_by_wire.clone(), cfg.ugv.clone(), memory, sim).observed(frames);
     Ok(UgvParts { children, peers, brake_hold, progress })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glide_drive_by_wire::core::Mode;
+
+    #[test]
+    fn the_vehicle_state_follows_drive_by_wire() {
+        assert_eq!(vehicle_mode(Mode::Engaged), VehicleMode::Autonomous);
+        assert_eq!(vehicle_mode(Mode::Overridden), VehicleMode::Manual);
+        for m in [Mode::AwaitingFirmware, Mode::FirmwareRejected, Mode::Standby, Mode::Resuming, Mode::Engaging] {
+            assert_eq!(vehicle_mode(m), VehicleMode::Standby, "{m:?}");
+        }
+    }
 }

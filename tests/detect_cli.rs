@@ -16,9 +16,17 @@ fn model() -> PathBuf {
     m
 }
 
-/// A 960x540 image with three targets: red (class 0), green (1), blue (2).
+/// A 960x540 image with five targets: red (class 0), green (1), blue (2), and two bars
+/// (green, 400 px down; blue, 280 px across) longer than a box in most frames, as a wall seen
+/// from above is.
 fn image(dir: &std::path::Path) -> (PathBuf, Vec<(u16, [u32; 4])>) {
-    let targets = vec![(0u16, [0u32, 100, 60, 190]), (1, [300, 200, 420, 260]), (2, [800, 480, 900, 540])];
+    let targets = vec![
+        (0u16, [0u32, 100, 60, 190]),
+        (1, [300, 200, 420, 260]),
+        (2, [800, 480, 900, 540]),
+        (1, [450, 20, 480, 420]),
+        (2, [500, 300, 780, 320]),
+    ];
     let colours = [[235u8, 25, 20], [20, 230, 30], [25, 30, 240]];
     let mut img = image::RgbImage::from_pixel(960, 540, image::Rgb([24, 24, 24]));
     for (c, b) in &targets {
@@ -77,7 +85,7 @@ fn prints_the_boxes_drawn_and_writes_the_annotated_image() {
     let lines = Command::new(GLIDE).args(["detect", "--model"]).arg(model()).arg("--image").arg(&img).output().unwrap();
     assert!(lines.status.success());
     let text = String::from_utf8(lines.stdout).unwrap();
-    assert!(text.contains("3 detections"), "{text}");
+    assert!(text.contains("5 detections"), "{text}");
     assert!(text.contains("building"), "{text}");
 }
 

@@ -11,10 +11,9 @@ use std::time::{Duration, Instant};
 
 use glide_drive_by_wire::actor::DbwMsg;
 use glide_drive_by_wire::core::{Mode, OperatorRequest};
-use glide_heartbeat::{StateBoard, StateSnapshot};
+use glide_heartbeat::StateBoard;
 use glide_mapping::LidarWindow;
 use glide_messages::grid::GridGeometry;
-use glide_messages::wire::VehicleMode;
 use glide_messages::Point2;
 use glide_roles::ugv::UgvOutput;
 use glide_runtime::config::UgvParams;
@@ -420,13 +419,9 @@ fn step(st: &mut WorldState, dt: f64, now: Instant) {
     }
     if s.packets.is_none() {
         // The world is the vehicle's pose source; with packets the pose source reports.
+        // The mode is drive-by-wire's.
         let (sin, cos) = pose.heading_rad.sin_cos();
-        s.board.set(StateSnapshot {
-            pose,
-            altitude_m: 0.0,
-            velocity_mps: [(speed * cos) as f32, (speed * sin) as f32, 0.0],
-            mode: if enabled { VehicleMode::Autonomous } else { VehicleMode::Standby },
-        });
+        s.board.set_motion(pose, 0.0, [(speed * cos) as f32, (speed * sin) as f32, 0.0]);
     }
     if s.packets.is_none() && feed && now >= st.next_lidar {
         st.next_lidar = now + Duration::from_secs_f64(1.0 / s.cfg.lidar_rate_hz);
@@ -557,6 +552,7 @@ mod tests {
                 ugv.clone(),
                 memory.clone(),
                 Some(pacmod.clone()),
+                None,
                 None,
             ))
             .child(child(setup, pacmod.clone(), out, StateBoard::new()));

@@ -21,7 +21,7 @@ async fn actor_engages_through_its_mailbox_and_reports_status() {
     let (actor, _join) = Actor::spawn(
         None,
         DriveByWireActor::default(),
-        DriveByWireArgs { bus, core, memory: Default::default(), safe_state: None, alarms: None },
+        DriveByWireArgs { bus, core, memory: Default::default(), safe_state: None, alarms: None, modes: None },
     )
     .await
     .expect("spawn");
@@ -85,7 +85,8 @@ async fn actor_fails_when_its_bus_closes() {
     let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel();
     let (parent, _pj) = Actor::spawn(None, Parent(tx), ()).await.expect("parent");
     let core = DriveByWire::new(DriveByWireConfig::default(), UgvParams::default());
-    let args = DriveByWireArgs { bus: GoneBus, core, memory: Default::default(), safe_state: None, alarms: None };
+    let args =
+        DriveByWireArgs { bus: GoneBus, core, memory: Default::default(), safe_state: None, alarms: None, modes: None };
     let (actor, _join) =
         Actor::spawn_linked(None, DriveByWireActor::default(), args, parent.get_cell()).await.expect("spawn");
     let event = tokio::time::timeout(Duration::from_secs(10), rx.recv()).await.expect("no supervision event");
@@ -112,6 +113,7 @@ async fn actor_brakes_once_the_tree_holds_its_safe_state() {
         memory: Default::default(),
         safe_state: Some(Arc::new(move || probe.load(Ordering::SeqCst))),
         alarms: None,
+        modes: None,
     };
     let (actor, _join) = Actor::spawn(None, DriveByWireActor::default(), args).await.expect("spawn");
     tokio::time::sleep(Duration::from_millis(100)).await;
@@ -150,7 +152,14 @@ async fn core_alarms_appear_on_the_tree_board_and_clear() {
     let bus = open_bus(&cfg, Some(SimPacmod::new(SimPacmodScript::default()))).expect("simulated bus");
     let core = DriveByWire::new(cfg, UgvParams::default());
     let board = AlarmBoard::new();
-    let args = DriveByWireArgs { bus, core, memory: Default::default(), safe_state: None, alarms: Some(board.clone()) };
+    let args = DriveByWireArgs {
+        bus,
+        core,
+        memory: Default::default(),
+        safe_state: None,
+        alarms: Some(board.clone()),
+        modes: None,
+    };
     let (actor, _join) = Actor::spawn(None, DriveByWireActor::default(), args).await.expect("spawn");
     tokio::time::sleep(Duration::from_millis(100)).await;
     actor.cast(DbwActorMsg::Input(DbwMsg::Request(OperatorRequest::Engage))).unwrap();

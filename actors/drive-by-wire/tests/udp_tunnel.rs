@@ -166,7 +166,7 @@ async fn tree_hold_attempt(end: Instant) -> bool {
     let (twin_addr, twin) = spawn_twin(&pacmod, actor_addr);
     let (cfg, ugv, memory) = (udp_config(actor_addr, twin_addr), UgvParams::default(), FirmwareMemory::default());
     let hold = UgvBrakeHold::new(cfg.clone(), ugv.clone(), memory.clone(), None);
-    let spec = SupervisorSpec::new(Strategy::OneForOne).child(child(cfg, ugv, memory, None, None));
+    let spec = SupervisorSpec::new(Strategy::OneForOne).child(child(cfg, ugv, memory, None, None, None));
     let tree = SupervisionTree::new("ugv", spec, Arc::new(hold), Hardware::Real).expect("tree");
     tree.start().await.expect("start");
     let h = tree.registry().handle::<DbwActorMsg>(CHILD_NAME).expect("drive-by-wire");

@@ -12,7 +12,8 @@ mod shell;
 mod tree;
 
 pub use ractor_actor::{
-    alarm_key, DbwActorMsg, DbwActorState, DriveByWireActor, DriveByWireArgs, FirmwareMemory, SafeStateProbe,
+    alarm_key, DbwActorMsg, DbwActorState, DriveByWireActor, DriveByWireArgs, FirmwareMemory, ModeObserver,
+    SafeStateProbe,
 };
 pub use shell::{run_loop, DbwExit};
 pub use tree::{child, DbwPeerMsg, SharedPacmod, UgvBrakeHold, CHILD_NAME};

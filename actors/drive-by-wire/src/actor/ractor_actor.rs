@@ -11,7 +11,7 @@ use super::{run_loop, DbwMsg};
 use crate::bus::CanBus;
 use crate::codec::FirmwareVersion;
 use crate::config::DriveByWireConfig;
-use crate::core::{Alarm, DbwStatus, DriveByWire};
+use crate::core::{Alarm, DbwStatus, DriveByWire, Mode};
 use glide_runtime::supervisor::{AlarmBoard, Severity};
 
 /// The firmware PACMOD reported, kept across incarnations by the child factory so a
@@ -85,6 +85,19 @@ async fn sync_alarms(mut status: watch::Receiver<DbwStatus>, board: AlarmBoard) 
     }
 }
 
+/// Show `observer` the core's mode now and whenever it changes.
+async fn report_modes(mut status: watch::Receiver<DbwStatus>, observer: ModeObserver) {
+    let mut shown = status.borrow_and_update().mode;
+    observer(shown);
+    while status.changed().await.is_ok() {
+        let now = status.borrow_and_update().mode;
+        if now != shown {
+            shown = now;
+            observer(now);
+        }
+    }
+}
+
 /// Tell the loop whenever the probe's answer changes (checked every `period`).
 async fn watch_safe_state(probe: SafeStateProbe, period: std::time::Duration, inbox: mpsc::Sender<DbwMsg>) {
     let mut held = false;
@@ -121,6 +134,10 @@ impl<B> Default for DriveByWireActor<B> {
 /// per command period.
 pub type SafeStateProbe = Arc<dyn Fn() -> bool + Send + Sync>;
 
+/// Told the enable sequence's [`Mode`] at start and at every change (the vehicle state the
+/// heartbeat sends follows it).
+pub type ModeObserver = Arc<dyn Fn(Mode) + Send + Sync>;
+
 /// What an incarnation starts from.
 pub struct DriveByWireArgs<B> {
     /// The bus (real, simulated, logged).
@@ -136,6 +153,8 @@ pub struct DriveByWireArgs<B> {
     /// Where the core's alarms (stale reports, faults, e-stop, override, deadman, …) are
     /// shown in `glide status`, as `drive-by-wire/<condition>`.
     pub alarms: Option<AlarmBoard>,
+    /// Told the mode at start and at every change, if given.
+    pub modes: Option<ModeObserver>,
 }
 
 /// Messages of [`DriveByWireActor`].
@@ -157,6 +176,7 @@ pub struct DbwActorState {
     task: JoinHandle<()>,
     watcher: Option<JoinHandle<()>>,
     alarm_sync: Option<JoinHandle<()>>,
+    mode_report: Option<JoinHandle<()>>,
 }
 
 impl<B> Actor for DriveByWireActor<B>
@@ -174,21 +194,22 @@ where
         args: Self::Arguments,
     ) -> Result<Self::State, ActorProcessingErr> {
         let (tx, rx) = mpsc::channel(64);
-        let DriveByWireArgs { bus, core, memory, safe_state, alarms } = args;
+        let DriveByWireArgs { bus, core, memory, safe_state, alarms, modes } = args;
         let period = std::time::Duration::from_micros(core.config().period_us());
         let watcher = safe_state.map(|probe| tokio::spawn(watch_safe_state(probe, period, tx.clone())));
         let (status_tx, status_rx) = watch::channel(core.status());
         let alarm_sync = alarms.map(|board| tokio::spawn(sync_alarms(status_rx.clone(), board)));
+        let mode_report = modes.map(|observer| tokio::spawn(report_modes(status_rx.clone(), observer)));
         let task = tokio::spawn(async move {
             let exit = run_loop(bus, core, rx, status_tx).await;
             let _ = myself.cast(DbwActorMsg::LoopEnded(exit.to_string()));
         });
-        Ok(DbwActorState { memory, inbox: tx, status: status_rx, task, watcher, alarm_sync })
+        Ok(DbwActorState { memory, inbox: tx, status: status_rx, task, watcher, alarm_sync, mode_report })
     }
 
     async fn post_stop(&self, _myself: ActorRef<Self::Msg>, state: &mut Self::State) -> Result<(), ActorProcessingErr> {
         state.task.abort();
-        for task in [&state.watcher, &state.alarm_sync].into_iter().flatten() {
+        for task in [&state.watcher, &state.alarm_sync, &state.mode_report].into_iter().flatten() {
             task.abort();
         }
         Ok(())

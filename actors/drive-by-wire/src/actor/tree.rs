@@ -13,7 +13,7 @@ use std::io::{self, BufWriter, Write};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
-use crate::actor::{DbwActorMsg, DriveByWireActor, DriveByWireArgs, FirmwareMemory, SafeStateProbe};
+use crate::actor::{DbwActorMsg, DriveByWireActor, DriveByWireArgs, FirmwareMemory, ModeObserver, SafeStateProbe};
 use crate::bus::{open_bus, BlockingUdpCan, BusError, DbwBus, FrameObserver, LoggedBus, VehicleBus};
 use crate::codec::PacmodFrame;
 use crate::config::CanOverUdp;
@@ -119,13 +119,14 @@ fn bus_for(
 /// The drive-by-wire child: permanent, no backoff, 3 restarts per second at most (a bus
 /// that cannot be opened then escalates to the root, whose safe state brakes on its own
 /// connection). Every PACMOD frame the actor sends or receives is shown to `frames`, if
-/// given (the flight recorder).
+/// given (the flight recorder); every incarnation tells `modes`, if given, its mode.
 pub fn child(
     cfg: DriveByWireConfig,
     ugv: UgvParams,
     memory: FirmwareMemory,
     sim: Option<SharedPacmod>,
     frames: Option<FrameObserver<PacmodFrame>>,
+    modes: Option<ModeObserver>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {
         let bus = bus_for(&cfg, ctx.hardware(), &sim, &frames).map_err(StartError::Factory)?;
@@ -138,6 +139,7 @@ pub fn child(
             memory: memory.clone(),
             safe_state: Some(safe_state),
             alarms: Some(ctx.alarms().clone()),
+            modes: modes.clone(),
         };
         Ok((DriveByWireActor::<VehicleBus>::default(), args))
     })
@@ -267,12 +269,18 @@ mod tests {
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_restarted_drive_by_wire_resumes_on_the_same_pacmod_and_keeps_it_enabled() {
         let sim = SharedPacmod::new();
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let modes: ModeObserver = {
+            let seen = seen.clone();
+            Arc::new(move |m| seen.lock().unwrap().push(m))
+        };
         let spec = SupervisorSpec::new(Strategy::OneForOne).child(child(
             DriveByWireConfig::default(),
             UgvParams::default(),
             FirmwareMemory::default(),
             Some(sim.clone()),
             None,
+            Some(modes),
         ));
         let tree =
             SupervisionTree::new("ugv", spec, Arc::new(SafeStateSet::new(Vec::new())), Hardware::Simulated).unwrap();
@@ -299,5 +307,12 @@ mod tests {
         assert!(sim.lock().actuators().enabled, "PACMOD fell back to manual across the restart");
         assert_eq!(tree.registry().status_of(CHILD_NAME).unwrap().restarts, 1);
         tree.shutdown().await.unwrap();
+        // Each incarnation told the observer its mode at start and at every change.
+        let seen = seen.lock().unwrap().clone();
+        let first_engaged = seen.iter().position(|m| *m == Mode::Engaged).expect("engaged reported");
+        assert_eq!(seen[0], Mode::AwaitingFirmware, "{seen:?}");
+        assert!(seen[..first_engaged].contains(&Mode::Standby), "{seen:?}");
+        assert!(seen[first_engaged..].contains(&Mode::Resuming), "the new incarnation resumes: {seen:?}");
+        assert_eq!(seen.last(), Some(&Mode::Engaged), "{seen:?}");
     }
 }
