@@ -49,6 +49,15 @@ fn bind_std(bind: SocketAddr, peer: SocketAddr) -> Result<std::net::UdpSocket, B
     Ok(socket)
 }
 
+/// A caller's bound socket made non-blocking: its address and the bus's name in errors.
+fn adopt(socket: &std::net::UdpSocket, peer: SocketAddr) -> Result<(SocketAddr, String), BusError> {
+    let named = |iface: String| move |source| BusError::Io { iface, source };
+    let local = socket.local_addr().map_err(named(format!("udp:?->{peer}")))?;
+    let iface = iface_name(local, peer);
+    socket.set_nonblocking(true).map_err(named(iface.clone()))?;
+    Ok((local, iface))
+}
+
 /// The receiving half shared by both buses and the simulated PACMOD's twin: keeps the
 /// peer's frames not yet taken, counts and rate-limits malformed datagrams.
 #[derive(Debug)]
@@ -167,14 +176,12 @@ impl UdpCanBus {
     /// Use an already-bound socket (a caller binds first to learn its port) with `peer` as
     /// the far end. Call within a tokio runtime.
     pub fn from_std(socket: std::net::UdpSocket, peer: SocketAddr) -> Result<Self, BusError> {
-        let named = |iface: String| move |source| BusError::Io { iface, source };
-        let local = socket.local_addr().map_err(named(format!("udp:?->{peer}")))?;
-        let iface = iface_name(local, peer);
+        let (local, iface) = adopt(&socket, peer)?;
         if tokio::runtime::Handle::try_current().is_err() {
             return Err(BusError::Io { iface, source: io::Error::other("UdpCanBus needs a tokio runtime") });
         }
-        socket.set_nonblocking(true).map_err(named(iface.clone()))?;
-        let socket = tokio::net::UdpSocket::from_std(socket).map_err(named(iface.clone()))?;
+        let socket =
+            tokio::net::UdpSocket::from_std(socket).map_err(|source| BusError::Io { iface: iface.clone(), source })?;
         Ok(Self { socket, local, inbound: Inbound::new(iface, peer), outbound: Outbound::default() })
     }
 
@@ -264,10 +271,7 @@ impl BlockingUdpCan {
 
     /// Use an already-bound socket (made non-blocking here) with `peer` as the far end.
     pub fn from_std(socket: std::net::UdpSocket, peer: SocketAddr) -> Result<Self, BusError> {
-        let named = |iface: String| move |source| BusError::Io { iface, source };
-        let local = socket.local_addr().map_err(named(format!("udp:?->{peer}")))?;
-        let iface = iface_name(local, peer);
-        socket.set_nonblocking(true).map_err(named(iface.clone()))?;
+        let (local, iface) = adopt(&socket, peer)?;
         Ok(Self { socket, local, inbound: Inbound::new(iface, peer), outbound: Outbound::default() })
     }
 
