@@ -11,6 +11,7 @@ use glide_autopilot::hold::HoldPosition;
 use glide_autopilot::signing::KeyFileError;
 use glide_detection::actor::{DetectionArgs, DetectionSink};
 use glide_geolocation::actor::{GeoInput, GeolocationArgs, GeolocationMsg};
+use glide_geolocation::record::GeoSetup;
 use glide_geolocation::{BoxKind, PixelBox};
 use glide_messages::wire::ObstacleClass;
 use glide_messages::wire::WireMessage;
@@ -136,6 +137,8 @@ pub(crate) fn children(
     let geolocation = Peer::named(GEOLOCATION);
     if cfg.detection.enabled {
         let camera = cfg.camera.model()?;
+        let setup = GeoSetup { geolocation: cfg.geolocation.clone(), camera };
+        let (tap, keyframes) = recording.as_ref().and_then(|r| r.geolocation_taps(setup)).unzip();
         children.push(glide_geolocation::actor::child(GeolocationArgs {
             config: cfg.geolocation.clone(),
             camera,
@@ -144,6 +147,8 @@ pub(crate) fn children(
             boot_epoch,
             seq: Arc::new(std::sync::atomic::AtomicU64::new(0)),
             counters: Default::default(),
+            tap,
+            keyframes,
         }));
         children.push(detection_child(cfg, readiness, geolocation.clone(), recording)?);
     }

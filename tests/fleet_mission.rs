@@ -4,8 +4,8 @@
 //! link, and the ground vehicle drives to both; on the line-barrier scene with `--chaos` the
 //! same under a killed detector, a cut link and a killed scout process; `glide fleet stop`
 //! mid-mission holds every vehicle before it stops them. Each vehicle records the mission,
-//! and the ground vehicle's recording replays through its cores. One fleet at a time (each is three vehicle processes
-//! on this host's cores).
+//! and each recording replays through its cores. One fleet at a time (each is three vehicle
+//! processes on this host's cores).
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -118,7 +118,8 @@ fn the_fleet_finds_both_victims_and_drives_to_each_without_touching_an_obstacle(
 }
 
 /// Each vehicle recorded the mission: its pose and its supervisor's events, a UAV its camera
-/// (the searcher its detections over it), on one UTC timeline with the others; the ground vehicle's recording replays through its cores to
+/// (the searcher its detections over it), on one UTC timeline with the others; each
+/// recording replays through its cores (the ground vehicle's flow, a UAV's geolocation) to
 /// the outputs they gave live.
 fn assert_recorded(s: &Value) {
     let mut spans = Vec::new();
@@ -170,15 +171,14 @@ fn assert_recorded(s: &Value) {
         }
         let times: Vec<u64> = r.messages.iter().map(|m| m.log_time_ns).collect();
         spans.push((*times.iter().min().unwrap(), *times.iter().max().unwrap()));
-        if name == "ugv" {
-            let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("replay").arg(&path).output().unwrap();
-            let stdout = String::from_utf8_lossy(&out.stdout);
-            assert!(
-                out.status.success() && stdout.contains(": identical"),
-                "{stdout}{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
+        // The UGV's cores, a UAV's geolocation core.
+        let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("replay").arg(&path).output().unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && stdout.contains(": identical"),
+            "{name}'s replay: {stdout}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     // The three recordings overlap in UTC: the vehicles ran at the same time.
     let (start, end) = (spans.iter().map(|s| s.0).max().unwrap(), spans.iter().map(|s| s.1).min().unwrap());

@@ -51,6 +51,9 @@ pub struct RecorderConfig {
     pub camera_width_px: u32,
     /// The planning window as a grid view, per second at most.
     pub grid_hz: f64,
+    /// A live core that can show its state (a UAV's geolocation) records it this often,
+    /// seconds of the vehicle's clock, so that a replay may start there (0: never).
+    pub keyframe_every_s: f64,
 }
 
 impl Default for RecorderConfig {
@@ -70,6 +73,7 @@ impl Default for RecorderConfig {
             camera_hz: 2.0,
             camera_width_px: 640,
             grid_hz: 1.0,
+            keyframe_every_s: 10.0,
         }
     }
 }
@@ -99,6 +103,7 @@ impl Validate for RecorderConfig {
         v.positive("camera_hz", self.camera_hz);
         v.check("camera_width_px", self.camera_width_px > 0, "the camera view must be at least one pixel wide");
         v.positive("grid_hz", self.grid_hz);
+        v.range("keyframe_every_s", self.keyframe_every_s, 0.0, 3600.0);
     }
 }
 

@@ -6,6 +6,10 @@
 //! A live vehicle's recording also says when each actor started or restarted
 //! (`/ugv/core/starts`): that core starts afresh there, as the actor's did.
 //!
+//! A UAV's recording holds its geolocation core's inputs ([`geolocation`]): the core is
+//! built afresh from each recorded setup (its actor's every start) and stepped on the
+//! recorded frames, its reports compared the same way.
+//!
 //! A recording made on another target (its `glide.build` record's `target`) is compared
 //! within the cross-target tolerances instead ([`tolerance`]), as `--within-tolerance` asks
 //! for on any recording.
@@ -16,6 +20,7 @@
 //! sinks' are left out: replay routes nothing and the mission empties the outbox).
 
 mod extract;
+mod geolocation;
 mod tolerance;
 
 use std::path::PathBuf;
@@ -35,10 +40,10 @@ use tolerance::Tolerance;
 /// Arguments of `glide replay`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct Args {
-    /// The recording (`glide sim --mcap FILE`).
+    /// The recording (`glide sim --mcap FILE`, or a live vehicle's).
     file: PathBuf,
     /// Change a core setting before replaying, `SECTION.KEY=VALUE` of the vehicle file
-    /// (`planner.lambda=3`); repeatable.
+    /// (`planner.lambda=3`; a UAV's `geolocation.hits=4`); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Instead of replaying, write the slice of mission time FROM..TO (seconds, e.g.
@@ -74,6 +79,18 @@ pub(crate) fn main(args: Args) -> ExitCode {
         eprintln!("error: {} is marked not replayable: {m:?}", args.file.display());
         return ExitCode::from(UNUSABLE);
     }
+    if let Some(role) = geolocation::role_of(&recording) {
+        if args.extract.is_some() {
+            eprintln!(
+                "error: {} is {role}'s recording: --extract slices the ground vehicle's; each file of a UAV's \
+                 replays on its own, from its first keyframe",
+                args.file.display()
+            );
+            return ExitCode::from(UNUSABLE);
+        }
+        let tolerance = tolerance_of(&recording, args.within_tolerance);
+        return report(geolocation::replay(&recording, role, &args.set, tolerance), &args.file, tolerance);
+    }
     if let Some(span) = args.extract {
         let out = args.out.clone().unwrap_or_else(|| extract::default_out(&args.file, span));
         return match extract::extract(&recording, &args.file, span, &out) {
@@ -99,13 +116,20 @@ pub(crate) fn main(args: Args) -> ExitCode {
         }
     };
     for setting in &args.set {
-        if let Err(e) = apply_setting(&mut setup, setting) {
+        if let Err(e) = apply_setting(&mut setup.cores, setting) {
             eprintln!("error: --set {setting}: {e}");
             return ExitCode::from(UNUSABLE);
         }
     }
+    let tolerance = tolerance_of(&recording, args.within_tolerance);
+    report(replay(&recording, &setup, tolerance), &args.file, tolerance)
+}
+
+/// How outputs are compared: bit for bit, or within the cross-target tolerances for a
+/// recording made on another target (with a note) or when `within` asks for them.
+fn tolerance_of(recording: &Recording, within: bool) -> Option<Tolerance> {
     let recorded_on = recording.metadata(metadata::BUILD).and_then(|b| b.get("target")).cloned();
-    let tolerance = match &recorded_on {
+    match &recorded_on {
         Some(target) if target.as_str() != glide_recorder::build::TARGET => {
             let t = Tolerance::CROSS_TARGET;
             eprintln!(
@@ -117,9 +141,13 @@ pub(crate) fn main(args: Args) -> ExitCode {
             );
             Some(t)
         }
-        _ => args.within_tolerance.then_some(Tolerance::CROSS_TARGET),
-    };
-    match replay(&recording, &setup, tolerance) {
+        _ => within.then_some(Tolerance::CROSS_TARGET),
+    }
+}
+
+/// A replay's outcome on stdout (an error on stderr), as the exit status says it.
+fn report(outcome: Result<Outcome, String>, file: &std::path::Path, tolerance: Option<Tolerance>) -> ExitCode {
+    match outcome {
         Ok(Outcome::Identical { inputs, cores, from_us, keyframes, restarts }) => {
             let from = from_us.map_or_else(String::new, |t| format!(" from the keyframe at {:.3} s", t as f64 * 1e-6));
             let restarts = match restarts {
@@ -128,8 +156,9 @@ pub(crate) fn main(args: Args) -> ExitCode {
                 n => format!(", {n} core restarts"),
             };
             let within = if tolerance.is_some() { " within tolerances" } else { "" };
+            let cores = if cores == 1 { "1 core".to_owned() } else { format!("{cores} cores") };
             println!(
-                "replayed {inputs} inputs of {cores} cores{from}: identical{within} ({keyframes} keyframes \
+                "replayed {inputs} inputs of {cores}{from}: identical{within} ({keyframes} keyframes \
                  matched{restarts})"
             );
             ExitCode::SUCCESS
@@ -155,7 +184,7 @@ pub(crate) fn main(args: Args) -> ExitCode {
             ExitCode::from(1)
         }
         Err(e) => {
-            eprintln!("error: {}: {e}", args.file.display());
+            eprintln!("error: {}: {e}", file.display());
             ExitCode::from(UNUSABLE)
         }
     }
@@ -167,13 +196,16 @@ fn setup_of(recording: &Recording) -> Result<FlowSetup, String> {
     codec::decode(&m.data).map_err(|e| format!("{SETUP_TOPIC}: {e}"))
 }
 
-/// Set `KEY=VALUE` in the cores' settings: a dotted path into the vehicle file's sections
+/// Set `KEY=VALUE` in a core's settings: a dotted path into the vehicle file's sections
 /// (`planner.lambda`), the value as JSON (a number, `true`, a quoted string) or a bare word.
-fn apply_setting(setup: &mut FlowSetup, setting: &str) -> Result<(), String> {
+fn apply_setting<T: serde::Serialize + serde::de::DeserializeOwned>(
+    settings: &mut T,
+    setting: &str,
+) -> Result<(), String> {
     let (key, value) = setting.split_once('=').ok_or("expected KEY=VALUE, e.g. planner.lambda=3")?;
     let value: serde_json::Value =
         serde_json::from_str(value.trim()).unwrap_or_else(|_| serde_json::Value::String(value.trim().to_owned()));
-    let mut doc = serde_json::to_value(&setup.cores).map_err(|e| e.to_string())?;
+    let mut doc = serde_json::to_value(&*settings).map_err(|e| e.to_string())?;
     let mut at = &mut doc;
     for segment in key.trim().split('.') {
         at = at.get_mut(segment).ok_or_else(|| format!("no setting `{key}`"))?;
@@ -182,7 +214,7 @@ fn apply_setting(setup: &mut FlowSetup, setting: &str) -> Result<(), String> {
         return Err(format!("`{key}` is a section, not a setting"));
     }
     *at = value;
-    setup.cores = serde_json::from_value(doc).map_err(|e| e.to_string())?;
+    *settings = serde_json::from_value(doc).map_err(|e| e.to_string())?;
     Ok(())
 }
 

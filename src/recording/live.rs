@@ -10,10 +10,13 @@
 //! GNSS fix, and the supervisor's events as log lines ([`child`]); a UAV also its camera,
 //! downsampled, with its detections drawn over it ([`super::camera`],
 //! [`LiveRecording::detections`]), what it sends PX4 ([`LiveRecording::px4_commands`]) and
-//! the messages it receives from the fleet ([`child`]).
+//! the messages it receives from the fleet ([`child`]), and its geolocation core's setup at
+//! each start, every step and its keyframes ([`LiveRecording::geolocation_taps`]), which
+//! `glide replay` replays too.
 //! Log times are UTC: the vehicle's monotonic clock placed on its system clock at the start.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Duration;
 
@@ -22,6 +25,9 @@ use glide_autopilot::mavlink_common::MavMessage;
 use glide_detection::{FrameDetections, Label};
 use glide_drive_by_wire::bus::FrameObserver;
 use glide_drive_by_wire::codec::PacmodFrame;
+use glide_geolocation::actor::StateTap;
+use glide_geolocation::record::{FrameInput, GeoSetup, GeoState};
+use glide_geolocation::GeoReport;
 use glide_heartbeat::StateBoard;
 use glide_messages::shm::ImageHeader;
 use glide_messages::Pose2;
@@ -41,6 +47,7 @@ use glide_sim::record::FlowSetup;
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 
 use super::camera::CameraView;
+use super::geolocation::GeoChannels;
 use super::link::keepalive;
 use super::ugv::{self, wire_kind, UgvRecording};
 use super::views::VehicleViews;
@@ -55,15 +62,16 @@ enum Kind {
     /// The UGV: its core inputs and views.
     Ugv(Box<Mutex<UgvRecording<RecorderQueue>>>),
     /// A UAV: the common views, the camera and its detections.
-    Uav(Mutex<UavRecording>),
+    Uav(Box<Mutex<UavRecording>>),
 }
 
 /// The channels a role's recording registered.
 enum Registered {
     /// The UGV's, and its PACMOD frames' view.
     Ugv((ugv::UgvChannels, VehicleViews), ChannelId),
-    /// A UAV's: the common views, the camera, the detections.
-    Uav(VehicleViews, ChannelId, ChannelId),
+    /// A UAV's: the common views, the camera, the detections, and with a detector the
+    /// geolocation core's.
+    Uav(VehicleViews, ChannelId, ChannelId, Option<GeoChannels>),
 }
 
 /// A UAV's recording.
@@ -74,6 +82,8 @@ struct UavRecording {
     camera: ChannelId,
     /// `/<role>/detections`: the detections over it.
     detections: ChannelId,
+    /// The geolocation core's inputs, when the UAV detects.
+    geolocation: Option<GeoChannels>,
 }
 
 /// Where a UAV's camera view comes from: the camera service, at this rate.
@@ -94,6 +104,8 @@ pub(crate) struct LiveRecording {
     /// The camera view's width at most, pixels.
     camera_width_px: u32,
     camera: Option<CameraSource>,
+    /// `[recorder] keyframe_every_s`.
+    keyframe_every_s: f64,
 }
 
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -136,7 +148,8 @@ impl LiveRecording {
             let camera = rec.channel(WellKnown::CompressedImage.channel(&format!("/{}/camera", role.as_str())));
             let detections =
                 rec.channel(WellKnown::ImageAnnotations.channel(&format!("/{}/detections", role.as_str())));
-            Registered::Uav(views, camera, detections)
+            let geolocation = cfg.detection.enabled.then(|| GeoChannels::register(&mut rec, role.as_str()));
+            Registered::Uav(views, camera, detections, geolocation)
         };
         let (queue, thread) = RecorderQueue::spawn(rec, move || clock.ns(monotonic_us()))?;
         let w = Writer::new(queue.clone(), clock);
@@ -148,8 +161,8 @@ impl LiveRecording {
                 }
                 Kind::Ugv(Box::new(Mutex::new(r)))
             }
-            Registered::Uav(views, camera, detections) => {
-                Kind::Uav(Mutex::new(UavRecording { w, views, camera, detections }))
+            Registered::Uav(views, camera, detections, geolocation) => {
+                Kind::Uav(Box::new(Mutex::new(UavRecording { w, views, camera, detections, geolocation })))
             }
         };
         let dir = cfg.recorder.dir.clone();
@@ -169,6 +182,7 @@ impl LiveRecording {
             clock,
             camera_width_px: cfg.recorder.camera_width_px,
             camera,
+            keyframe_every_s: cfg.recorder.keyframe_every_s,
         })))
     }
 
@@ -189,6 +203,17 @@ impl LiveRecording {
     ) -> CoreTap<I, O> {
         let tap: Arc<dyn StepTap<I, O>> = Arc::new(NodeTap { rec: self.clone(), node, input, output });
         matches!(self.kind, Kind::Ugv(_)).then_some(tap)
+    }
+
+    /// The taps of a UAV's geolocation core, whose every incarnation is built from `setup`:
+    /// its steps, and its state every `keyframe_every_s`. `None` on the UGV or a UAV that
+    /// does not detect.
+    pub(crate) fn geolocation_taps(self: &Arc<Self>, setup: GeoSetup) -> Option<GeoTaps> {
+        let Kind::Uav(r) = &self.kind else { return None };
+        lock(r).geolocation.as_ref()?;
+        let every_us = (self.keyframe_every_s * 1e6) as u64;
+        let tap = Arc::new(GeoTap { rec: self.clone(), setup, every_us, next_us: AtomicU64::new(u64::MAX) });
+        Some((tap.clone(), tap))
     }
 
     /// `delivery` reached a sink of the UGV's wiring at `t_us`.
@@ -340,6 +365,53 @@ impl<I: Send, O> StepTap<I, O> for NodeTap<I, O> {
         if let Some(mut r) = self.rec.ugv() {
             r.step(now_us, self.node, &input, &outputs);
         }
+    }
+}
+
+/// A UAV's geolocation core's step and state taps.
+pub(crate) type GeoTaps = (Arc<dyn StepTap<FrameInput, GeoReport>>, Arc<dyn StateTap>);
+
+/// A UAV's geolocation taps (see [`LiveRecording::geolocation_taps`]).
+struct GeoTap {
+    rec: Arc<LiveRecording>,
+    setup: GeoSetup,
+    /// The keyframe interval, microseconds (0: none).
+    every_us: u64,
+    /// When the next keyframe is due, microseconds.
+    next_us: AtomicU64,
+}
+
+impl GeoTap {
+    fn with(&self, f: impl FnOnce(&GeoChannels, &mut Writer<RecorderQueue>)) {
+        if let Kind::Uav(r) = &self.rec.kind {
+            let u = &mut *lock(r);
+            if let Some(channels) = &u.geolocation {
+                f(channels, &mut u.w);
+            }
+        }
+    }
+}
+
+impl StepTap<FrameInput, GeoReport> for GeoTap {
+    fn started(&self, now_us: u64) {
+        let next = if self.every_us == 0 { u64::MAX } else { now_us.saturating_add(self.every_us) };
+        self.next_us.store(next, Ordering::Relaxed);
+        self.with(|c, w| c.started(w, now_us, &self.setup));
+    }
+
+    fn step(&self, now_us: u64, input: FrameInput, outputs: &[GeoReport]) {
+        self.with(|c, w| c.step(w, now_us, &input, outputs));
+    }
+}
+
+impl StateTap for GeoTap {
+    fn due(&self, now_us: u64) -> bool {
+        now_us >= self.next_us.load(Ordering::Relaxed)
+    }
+
+    fn keyframe(&self, now_us: u64, state: GeoState) {
+        self.next_us.store(now_us.saturating_add(self.every_us), Ordering::Relaxed);
+        self.with(|c, w| c.keyframe(w, now_us, &self.setup, &state));
     }
 }
 

@@ -7,6 +7,10 @@
 //!
 //! A restart starts the consensus afresh (a victim seen three more times is reported again,
 //! which the ground vehicle's victim list merges); the sequence numbers keep counting.
+//!
+//! When the vehicle records, the shell shows its flight recorder each start of the core,
+//! each frame it hands the core with the reports, and the core's state when the recorder
+//! asks for a keyframe ([`crate::record`]).
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -18,13 +22,15 @@ use glide_autopilot::clock::monotonic_us;
 use glide_messages::wire::Meta;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{unix_us, ChildSpec, PanelBoard, RestartType};
+use glide_runtime::tap::{self, CoreTap};
 use ractor::{Actor, ActorProcessingErr, ActorRef};
 use serde::Serialize;
 
 use crate::calibration::CameraModel;
 use crate::config::{GeolocationConfig, GnssFix};
-use crate::geolocator::{GeoFrame, GeoReport, Geolocator, PixelBox};
-use crate::projection::{CameraPose, Projector};
+use crate::geolocator::{GeoReport, Geolocator, PixelBox};
+use crate::projection::CameraPose;
+use crate::record::{FrameInput, GeoSetup, GeoState};
 use crate::wire::{capture_us, to_wire};
 
 /// The child's name in the tree (`uav-*/geolocation`).
@@ -92,6 +98,19 @@ pub struct GeolocationArgs {
     pub seq: Arc<AtomicU64>,
     /// Status counters.
     pub counters: GeoShellCounters,
+    /// Shown each start and each step of the core, when the vehicle records.
+    pub tap: CoreTap<FrameInput, GeoReport>,
+    /// Shown the core's state when it asks, when the vehicle records.
+    pub keyframes: Option<Arc<dyn StateTap>>,
+}
+
+/// Sees the core's state now and then (the flight recorder's keyframes), so that a replay
+/// may start there.
+pub trait StateTap: Send + Sync {
+    /// Whether the state is wanted after the step at `now_us`.
+    fn due(&self, now_us: u64) -> bool;
+    /// The core stands as `state` after the step at `now_us`, before the next one.
+    fn keyframe(&self, now_us: u64, state: GeoState);
 }
 
 /// The `geolocation` child.
@@ -118,7 +137,6 @@ pub struct GeolocationState {
     args: GeolocationArgs,
     core: Geolocator,
     panels: PanelBoard,
-    reports: Vec<GeoReport>,
     last_drop: Option<String>,
     last_victim: Option<LastVictim>,
     held: VecDeque<GeoInput>,
@@ -156,12 +174,12 @@ impl Actor for GeolocationActor {
         _myself: ActorRef<GeolocationMsg>,
         (args, panels): Self::Arguments,
     ) -> Result<GeolocationState, ActorProcessingErr> {
-        let core = Geolocator::new(args.config.clone(), Projector::new(args.camera, &args.config.mount));
+        let core = GeoSetup { geolocation: args.config.clone(), camera: args.camera }.build();
+        tap::started(&args.tap, glide_runtime::clock::monotonic_us());
         Ok(GeolocationState {
             args,
             core,
             panels,
-            reports: Vec::new(),
             last_drop: None,
             last_victim: None,
             held: VecDeque::new(),
@@ -218,7 +236,7 @@ impl GeolocationState {
             return;
         };
         let fix = a.autopilot.inspect(|c| c.gnss_fix_type()).map_or(GnssFix::None, GnssFix::from_mavlink);
-        let frame = GeoFrame {
+        let frame = FrameInput {
             capture_us: input.capture_us,
             pose: CameraPose {
                 attitude: pose.attitude,
@@ -227,10 +245,15 @@ impl GeolocationState {
             },
             height_from_range: pose.height_from_range,
             fix,
-            boxes: &input.boxes,
+            boxes: input.boxes,
         };
-        self.reports.clear();
-        match self.core.on_frame(&frame, &mut self.reports) {
+        // The tap's times are the runtime's clock, as every shell's.
+        let (core, step_us) = (&mut self.core, glide_runtime::clock::monotonic_us());
+        let (result, reports) = tap::step(&a.tap, step_us, frame, |frame, emit| core.step(&frame, emit));
+        if let Some(k) = a.keyframes.as_ref().filter(|k| k.due(step_us)) {
+            k.keyframe(step_us, self.core.snapshot());
+        }
+        match result {
             Ok(()) => {
                 a.counters.frames.fetch_add(1, Ordering::Relaxed);
             }
@@ -240,7 +263,7 @@ impl GeolocationState {
             }
         }
         let (now_us, now_unix) = (monotonic_us(), unix_us(SystemTime::now()));
-        for r in &self.reports {
+        for r in &reports {
             match r {
                 GeoReport::Victim { position, uncertainty_m, hits, .. } => {
                     self.last_victim = Some(LastVictim {

@@ -36,7 +36,7 @@ const UNDISTORT_REPROJECTION_PX: f64 = 1e-6;
 ///
 /// `(cx, cy)` is the principal point in the OpenCV convention of this module: the centre of
 /// the top-left pixel is `(0, 0)`. There is no skew term: GLIDE takes zero-skew cameras only.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Intrinsics {
     /// Image width, pixels.
     pub width: u32,
@@ -88,7 +88,7 @@ impl Intrinsics {
 }
 
 /// Lens distortion.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Distortion {
     /// An ideal pinhole (or an image already rectified).
     None,
@@ -162,7 +162,7 @@ impl Distortion {
 }
 
 /// A calibrated camera: pinhole intrinsics and lens distortion.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CameraModel {
     /// The pinhole matrix.
     pub intrinsics: Intrinsics,

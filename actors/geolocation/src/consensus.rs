@@ -4,9 +4,10 @@
 //! is kept for the mission so the same victim is not reported twice.
 
 use glide_messages::geometry::Point2;
+use serde::{Deserialize, Serialize};
 
 /// One candidate victim.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
     /// Mean of the associated ground points, ENU metres.
     pub position: Point2,
@@ -52,6 +53,11 @@ impl Consensus {
     /// The candidates, reported or not.
     pub fn candidates(&self) -> &[Candidate] {
         &self.candidates
+    }
+
+    /// Take up `candidates` in place of the ones held (a recorded state); the settings stay.
+    pub fn restore(&mut self, candidates: Vec<Candidate>) {
+        self.candidates = candidates;
     }
 
     /// A detection at `point` at time `now_us`.

@@ -4,13 +4,15 @@
 
 use glide_messages::geometry::Point2;
 use glide_messages::wire::ObstacleClass;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{GeolocationConfig, GnssFix};
 use crate::consensus::{Consensus, Hit};
 use crate::projection::{roll_pitch_deg, CameraPose, Projector};
+use crate::record::GeoState;
 
 /// What a box is, to geolocation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BoxKind {
     /// A person to rescue: its centre's ground point goes through consensus.
     Victim,
@@ -19,7 +21,7 @@ pub enum BoxKind {
 }
 
 /// One detection in pixels.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PixelBox {
     /// What it is.
     pub kind: BoxKind,
@@ -52,7 +54,7 @@ pub struct GeoFrame<'a> {
 }
 
 /// What geolocation reports.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum GeoReport {
     /// A victim confirmed by consensus.
     Victim {
@@ -99,7 +101,7 @@ pub enum Dropped {
 }
 
 /// Counters of what the gates did.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct GeoCounters {
     /// Frames admitted.
     pub frames: u64,
@@ -137,6 +139,17 @@ impl Geolocator {
     /// The consensus candidates.
     pub fn consensus(&self) -> &Consensus {
         &self.consensus
+    }
+
+    /// What the core has learnt so far (its settings come from its setup).
+    pub fn snapshot(&self) -> GeoState {
+        GeoState { candidates: self.consensus.candidates().to_vec(), counters: self.counters }
+    }
+
+    /// Take up `state` in place of what the core holds; the settings stay.
+    pub fn restore(&mut self, state: GeoState) {
+        self.consensus.restore(state.candidates);
+        self.counters = state.counters;
     }
 
     /// The gates and consensus settings.

@@ -7,7 +7,8 @@
 //!   frame's capture time, intersected with flat ground at the height above ground.
 //! - [`Geolocator`]: the core: the paper's gates (tilt, image centre, GNSS fix), 3-hit
 //!   consensus for victims ([`consensus`]), obstacle footprints and the observed ground;
-//!   [`wire`] turns its reports into the link's messages.
+//!   [`wire`] turns its reports into the link's messages; [`record`] is its form in a
+//!   flight recording.
 //!
 //! `actor` (feature `shell`) is the supervised actor between the detector and the link.
 
@@ -18,6 +19,7 @@ mod config;
 pub mod consensus;
 mod geolocator;
 pub mod projection;
+pub mod record;
 pub mod wire;
 
 #[cfg(feature = "shell")]

@@ -70,7 +70,7 @@ pub fn roll_pitch_deg(attitude: &UnitQuaternion<f64>) -> (f64, f64) {
 }
 
 /// Where the camera was when the frame was taken.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CameraPose {
     /// Body FLU → ENU.
     pub attitude: UnitQuaternion<f64>,
