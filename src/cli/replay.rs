@@ -299,9 +299,7 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
             codec::decode(&m.data).map_err(|e| format!("{} message {inputs}: {e}", node_topic(node)))?;
         let input = short(&format!("{:?}", step.input));
         cores.step(step.t_us, step.input, &mut got);
-        let same =
-            encode(&got)? == encode(&step.outputs)? || tolerance.map_or(Ok(false), |t| t.same(&got, &step.outputs))?;
-        if !same {
+        if !same(&got, &step.outputs, tolerance)? {
             return Ok(Outcome::Diverged(Divergence {
                 index: inputs,
                 core: format!("{node:?}"),
@@ -326,10 +324,7 @@ fn first_state_difference(
     tolerance: Option<Tolerance>,
 ) -> Result<Option<&'static str>, String> {
     fn differ<T: serde::Serialize>(a: &T, b: &T, tolerance: Option<Tolerance>) -> Result<bool, String> {
-        if codec::encode(a).map_err(|e| e.to_string())? == codec::encode(b).map_err(|e| e.to_string())? {
-            return Ok(false);
-        }
-        Ok(!tolerance.map_or(Ok(false), |t| t.same(a, b))?)
+        Ok(!same(a, b, tolerance)?)
     }
     let (a, b, t) = (recorded, replayed, tolerance);
     let parts = [
@@ -354,8 +349,13 @@ fn first_pose_difference(expected: &[UgvOutput], got: &[UgvOutput]) -> Option<St
     Some(format!("pose {i}: expected {}, got {}", pose(a.poses.get(i)), pose(b.poses.get(i))))
 }
 
-fn encode(outputs: &[UgvOutput]) -> Result<Vec<u8>, String> {
-    codec::encode(outputs).map_err(|e| e.to_string())
+/// Whether `a` and `b` are the same: the same bytes, or the same within `tolerance`.
+fn same<T: serde::Serialize + ?Sized>(a: &T, b: &T, tolerance: Option<Tolerance>) -> Result<bool, String> {
+    let encode = |v: &T| codec::encode(v).map_err(|e| e.to_string());
+    if encode(a)? == encode(b)? {
+        return Ok(true);
+    }
+    tolerance.map_or(Ok(false), |t| t.same(a, b))
 }
 
 /// Outputs for a person: a plan as its number, status, goal and length; others as debug

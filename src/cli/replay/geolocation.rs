@@ -11,7 +11,7 @@ use glide_recorder::codec;
 use glide_recorder::read::Recording;
 
 use super::tolerance::Tolerance;
-use super::{apply_setting, short, Divergence, Outcome};
+use super::{apply_setting, same, short, Divergence, Outcome};
 use crate::recording::geolocation::{keyframe_topic, setup_topic, step_topic};
 
 /// The UAV role whose geolocation core `recording` holds, if any.
@@ -56,11 +56,7 @@ pub(super) fn replay(
                     from_us = Some(kf.t_us);
                 }
                 Some(core) => {
-                    let (a, b) = (core.snapshot(), &kf.state);
-                    let differ = codec::encode(&a).map_err(|e| e.to_string())?
-                        != codec::encode(b).map_err(|e| e.to_string())?
-                        && !tolerance.map_or(Ok(false), |t| t.same(&a, b))?;
-                    if differ {
+                    if !same(&core.snapshot(), &kf.state, tolerance)? {
                         return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node: "geolocation" });
                     }
                     keyframes += 1;
@@ -80,10 +76,7 @@ pub(super) fn replay(
         let mut got = Vec::new();
         // A dropped frame reports nothing; what it reports is what is compared.
         let _ = core.step(&step.input, &mut |r| got.push(r));
-        let encode = |r: &[GeoReport]| codec::encode(r).map_err(|e| e.to_string());
-        let same =
-            encode(&got)? == encode(&step.outputs)? || tolerance.map_or(Ok(false), |t| t.same(&got, &step.outputs))?;
-        if !same {
+        if !same(&got, &step.outputs, tolerance)? {
             return Ok(Outcome::Diverged(Divergence {
                 index: inputs,
                 core: "geolocation".to_owned(),
