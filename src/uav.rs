@@ -138,7 +138,7 @@ pub(crate) fn children(
     if cfg.detection.enabled {
         let camera = cfg.camera.model()?;
         let setup = GeoSetup { geolocation: cfg.geolocation.clone(), camera };
-        let (tap, keyframes) = recording.as_ref().and_then(|r| r.geolocation_taps(setup)).unzip();
+        let tap = recording.as_ref().and_then(|r| r.geolocation_tap(setup));
         children.push(glide_geolocation::actor::child(GeolocationArgs {
             config: cfg.geolocation.clone(),
             camera,
@@ -148,7 +148,6 @@ pub(crate) fn children(
             seq: Arc::new(std::sync::atomic::AtomicU64::new(0)),
             counters: Default::default(),
             tap,
-            keyframes,
         }));
         children.push(detection_child(cfg, readiness, geolocation.clone(), recording)?);
     }

@@ -23,7 +23,7 @@ use glide_ordering::node::OrderUpdate;
 use glide_planner::actor::PlannerMsg;
 use glide_recovery::actor::RecoveryMsg;
 use glide_recovery::node::RecoveryOut;
-use glide_roles::ugv::{Delivery, Departure, UgvNode, UgvOutput, UgvWiring};
+use glide_roles::ugv::{Delivery, Departure, NodeState, UgvNode, UgvOutput, UgvWiring};
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
 use glide_runtime::supervisor::{AlarmBoard, ChildSpec, Hardware, LookupError, PanelBoard, Peer, Registry, Severity};
@@ -277,14 +277,20 @@ impl MissionProgress {
 
 /// The tap of `node` when the vehicle records: its inputs as the wiring delivers them, its
 /// outputs as the lock-step flow emits them (`None`: left out, as the flow leaves out the
-/// brake's engagements and releases, which are alarms).
-fn tap_of<I: Send + 'static, O: 'static>(
+/// brake's engagements and releases, which are alarms), its core's state as `state` makes
+/// it the node's part of the flow's.
+fn tap_of<I: Send + 'static, O: 'static, S: 'static>(
     rec: Option<&Arc<LiveRecording>>,
-    node: UgvNode,
+    (node, state): (UgvNode, fn(S) -> NodeState),
     input: fn(I) -> Delivery,
     output: fn(&O) -> Option<UgvOutput>,
-) -> CoreTap<I, O> {
-    rec.and_then(|r| r.tap(node, input, output))
+) -> CoreTap<I, O, S> {
+    rec.and_then(|r| r.tap(node, input, output, state))
+}
+
+/// The planner shell's state as the planner's part of the flow's.
+fn planner_state((state, plan_seq): glide_planner::actor::PlannerKeyframe) -> NodeState {
+    NodeState::Planner { state, plan_seq }
 }
 
 /// What building the UGV's part of the tree leaves for the rest.
@@ -415,30 +421,36 @@ pub(crate) fn children_with(
     let p = peers.clone();
     let grid = Arc::new(move |u| p.emit(UgvOutput::Grid(u)));
     let rec = recording.as_ref();
-    let tap = tap_of(rec, UgvNode::Mapping, Delivery::Mapping, |u: &GridUpdate| Some(UgvOutput::Grid(u.clone())));
+    let tap = tap_of(rec, (UgvNode::Mapping, NodeState::Mapping), Delivery::Mapping, |u: &GridUpdate| {
+        Some(UgvOutput::Grid(u.clone()))
+    });
     children.push(glide_mapping::actor::child(cfg.mapping.clone(), cfg.ugv.clone(), area, grid, tap));
     let p = peers.clone();
     let plans = Arc::new(move |plan| p.emit(UgvOutput::Plan(plan)));
     let isolated = crate::isolation::process_args(cfg, glide_planner::isolated::CHILD_NAME)?;
-    let tap = tap_of(rec, UgvNode::Planner, Delivery::Planner, |p: &Plan| Some(UgvOutput::Plan(p.clone())));
+    let tap =
+        tap_of(rec, (UgvNode::Planner, planner_state), Delivery::Planner, |p: &Plan| Some(UgvOutput::Plan(p.clone())));
     children.push(glide_planner::actor::child(cfg.planner.clone(), cfg.ugv.clone(), plans, isolated, tap));
     let p = peers.clone();
     let orders = Arc::new(move |o| p.emit(UgvOutput::Order(o)));
     let recomputations = Arc::new(AtomicU64::new(0));
-    let tap = tap_of(rec, UgvNode::Ordering, Delivery::Ordering, |o: &OrderUpdate| Some(UgvOutput::Order(o.clone())));
+    let tap = tap_of(rec, (UgvNode::Ordering, NodeState::Ordering), Delivery::Ordering, |o: &OrderUpdate| {
+        Some(UgvOutput::Order(o.clone()))
+    });
     children.push(
         glide_ordering::actor::child(cfg.ordering.clone(), cfg.ugv.clone(), orders, recomputations.clone(), tap)
             .with_counter("recomputations", recomputations),
     );
-    let tap = tap_of(rec, UgvNode::ScoutTasking, Delivery::ScoutTasking, |t: &WireMessage| {
-        Some(UgvOutput::Outbound(t.clone()))
-    });
+    let tap =
+        tap_of(rec, (UgvNode::ScoutTasking, NodeState::ScoutTasking), Delivery::ScoutTasking, |t: &WireMessage| {
+            Some(UgvOutput::Outbound(t.clone()))
+        });
     children.push(glide_scout_tasking::actor::child(cfg.scout_tasking.clone(), link.clone(), scout, boot_epoch, tap));
     let p = peers.clone();
     let commands = Arc::new(move |c| p.emit(UgvOutput::Command(c)));
     let p = peers.clone();
     let arrivals = Arc::new(move |a| p.emit(UgvOutput::Arrival(a)));
-    let tap = tap_of(rec, UgvNode::Tracking, Delivery::Tracking, |o: &TrackingOut| {
+    let tap = tap_of(rec, (UgvNode::Tracking, NodeState::Tracking), Delivery::Tracking, |o: &TrackingOut| {
         Some(match o {
             TrackingOut::Command(c) => UgvOutput::Command(*c),
             TrackingOut::Arrival(a) => UgvOutput::Arrival(*a),
@@ -452,7 +464,7 @@ pub(crate) fn children_with(
         }
         p.emit(UgvOutput::Recovery { answered, step });
     });
-    let tap = tap_of(rec, UgvNode::Recovery, Delivery::Recovery, |o: &RecoveryOut| {
+    let tap = tap_of(rec, (UgvNode::Recovery, NodeState::Recovery), Delivery::Recovery, |o: &RecoveryOut| {
         Some(match o {
             RecoveryOut::Request(msg) => UgvOutput::Outbound(msg.clone()),
             RecoveryOut::Step { answered, step } => UgvOutput::Recovery { answered: *answered, step: step.clone() },
@@ -473,10 +485,15 @@ pub(crate) fn children_with(
         cfg.ugv.clone(),
         checked,
         BrakeShellCounters::default(),
-        tap_of(rec, UgvNode::EmergencyBrake, Delivery::EmergencyBrake, |o: &EmergencyBrakeOut| match o {
-            EmergencyBrakeOut::Command(c) => Some(UgvOutput::Actuator(*c)),
-            EmergencyBrakeOut::Engaged(_) | EmergencyBrakeOut::Released(_) => None,
-        }),
+        tap_of(
+            rec,
+            (UgvNode::EmergencyBrake, NodeState::EmergencyBrake),
+            Delivery::EmergencyBrake,
+            |o: &EmergencyBrakeOut| match o {
+                EmergencyBrakeOut::Command(c) => Some(UgvOutput::Actuator(*c)),
+                EmergencyBrakeOut::Engaged(_) | EmergencyBrakeOut::Released(_) => None,
+            },
+        ),
     ));
     let p = peers.clone();
     children.push(crate::inbox::child(link, Arc::new(move |msg| p.source(UgvOutput::Fleet(msg)))));

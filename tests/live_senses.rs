@@ -4,7 +4,9 @@
 //! lock-step mission's distance; a fix that drops
 //! to single stops the cart with the `pose/quality` alarm and it drives on once the fix is
 //! back; an obstacle appearing in front of the cart is braked for before contact; and the
-//! Python example publisher drives the `shm` pose input.
+//! Python example publisher drives the `shm` pose input. The mission's flight recording,
+//! rotated every few seconds, replays through the cores file by file, each later file from
+//! its nodes' keyframes.
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -86,12 +88,39 @@ impl Vehicle {
         }
     }
 
-    /// SIGTERM, and a clean exit.
-    fn stop(mut self) -> String {
+    /// SIGTERM, and a clean exit: the log, and the vehicle's folder (its recordings are in
+    /// `state/glide/recordings`).
+    fn stop(mut self) -> (String, tempfile::TempDir) {
         let log = self.log();
         support::stop(Guard(self.guard.0.take()));
-        log
+        (log, self.dir)
     }
+}
+
+/// Every file of a rotated recording replays through the cores identically: the first from
+/// the setup, the later ones (the setup is latched into each) from each node's first keyframe
+/// in the file.
+fn every_file_replays(recordings: &std::path::Path) {
+    let mut files: Vec<_> = std::fs::read_dir(recordings).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    assert!(files.len() >= 3, "rotated every 6 s: {files:?}");
+    let mut from_keyframes = 0;
+    for (i, file) in files.iter().enumerate() {
+        let r = glide_recorder::read::read_file(file).unwrap();
+        assert!(r.messages_of("/ugv/core/setup").count() > 0, "{} holds the setup", file.display());
+        let keyframes = r.messages_of("/ugv/core/node_keyframe").count();
+        let out = Command::new(env!("CARGO_BIN_EXE_glide")).arg("replay").arg(file).output().unwrap();
+        let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        eprintln!("{}: {keyframes} node keyframes; {stdout}", file.display());
+        assert!(out.status.success() && stdout.contains(": identical"), "{}:\n{stdout}{stderr}", file.display());
+        if i > 0 && keyframes > 0 {
+            assert!(stdout.contains("from the keyframe at"), "{stdout}");
+            assert!(stderr.contains("before their first keyframe"), "{stderr}");
+            assert!(!stdout.contains("(0 keyframes matched"), "later keyframes are compared: {stdout}");
+            from_keyframes += 1;
+        }
+    }
+    assert!(from_keyframes >= 2, "later files replayed from their keyframes: {from_keyframes} of {}", files.len());
 }
 
 fn alarm<'a>(s: &'a serde_json::Value, key: &str) -> Option<&'a serde_json::Value> {
@@ -151,7 +180,8 @@ fn assert_senses_ran(s: &serde_json::Value) {
 #[test]
 fn with_packet_senses_the_ugv_drives_around_a_wall_to_the_victim() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
-    let mut v = start("", "", true);
+    // Files rotated every 6 s, node keyframes every second.
+    let mut v = start("", "[recorder]\nmax_file_age_s = 6.0\nkeyframe_every_s = 1.0\n", true);
     let pid = v.guard.0.as_ref().unwrap().id();
     let s = v.until("victim reached", |s| alarm(s, "mission/victim-reached").is_some());
     let elapsed = v.started.elapsed().as_secs_f64();
@@ -176,7 +206,8 @@ fn with_packet_senses_the_ugv_drives_around_a_wall_to_the_victim() {
         100.0 * all / elapsed
     );
     let world = glide_sim::World::load(&v.dir.path().join("world.toml")).unwrap();
-    let log = v.stop();
+    let (log, dir) = v.stop();
+    every_file_replays(&dir.path().join("state/glide/recordings"));
     assert!(!log.contains("touches an obstacle"), "the vehicle touched the wall:\n{log}");
     assert!(!log.contains("recovery done"), "no recovery should be needed:\n{log}");
     // The lock-step mission of the same flow on the same world, start and LiDAR window (the
@@ -221,7 +252,7 @@ fn a_fix_that_drops_to_single_stops_the_cart_until_it_recovers() {
     assert_senses_ran(&s);
     assert_eq!(world(&s)["collisions"], 0);
     assert!(counter(&s, "ugv/pose", "held") >= 1);
-    v.stop();
+    let _ = v.stop();
 }
 
 #[test]
@@ -238,7 +269,7 @@ fn an_obstacle_appearing_in_front_of_the_cart_is_braked_for_before_contact() {
     assert_eq!(world(&s)["collisions"], 0, "contact: {}", world(&s));
     assert!(v.log().contains("an obstacle appears in front of the cart"), "the obstacle appeared:\n{}", v.log());
     assert_senses_ran(&s);
-    let log = v.stop();
+    let (log, _) = v.stop();
     assert!(!log.contains("touches an obstacle"), "contact:\n{log}");
 }
 
@@ -322,5 +353,5 @@ fn the_python_pose_publisher_drives_the_shm_pose_input() {
     let _ = publisher.wait();
     let s = v.until("a stale pose holds", |s| alarm_text(s, "pose/quality").contains("old"));
     assert_eq!(s["panels"]["pose"]["motion"], "hold");
-    v.stop();
+    let _ = v.stop();
 }

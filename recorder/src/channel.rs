@@ -33,6 +33,9 @@ pub struct ChannelSpec {
     pub message_encoding: String,
     /// Its schema (none for schemaless JSON).
     pub schema: Option<Schema>,
+    /// Whether its latest message is written again at the start of every later file, so
+    /// that each rotated file holds it (a setup every file needs to replay on its own).
+    pub latched: bool,
 }
 
 impl ChannelSpec {
@@ -44,7 +47,14 @@ impl ChannelSpec {
             kind: ChannelKind::CoreInput,
             message_encoding: crate::codec::MESSAGE_ENCODING.to_owned(),
             schema: Some(crate::codec::schema(type_name)),
+            latched: false,
         }
+    }
+
+    /// The same channel, latched: its latest message starts every later file too.
+    pub fn latched(mut self) -> Self {
+        self.latched = true;
+        self
     }
 
     /// A view channel of JSON messages under a JSON schema (Foxglove opens these with no
@@ -59,6 +69,7 @@ impl ChannelSpec {
                 encoding: "jsonschema".to_owned(),
                 data: json_schema.as_bytes().to_vec(),
             }),
+            latched: false,
         }
     }
 }

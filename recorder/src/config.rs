@@ -51,8 +51,9 @@ pub struct RecorderConfig {
     pub camera_width_px: u32,
     /// The planning window as a grid view, per second at most.
     pub grid_hz: f64,
-    /// A live core that can show its state (a UAV's geolocation) records it this often,
-    /// seconds of the vehicle's clock, so that a replay may start there (0: never).
+    /// Each live core that can show its state (the UGV's, but an isolated planner; a UAV's
+    /// geolocation) records it this often, seconds of the vehicle's clock, so that a replay
+    /// of a rotated file may start there (0: never).
     pub keyframe_every_s: f64,
 }
 

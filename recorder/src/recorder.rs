@@ -79,6 +79,8 @@ pub struct Recorder {
     target: Target,
     metadata: FileMetadata,
     channels: Vec<ChannelSpec>,
+    /// The latest message of each latched channel, by channel index.
+    latched: BTreeMap<usize, Vec<u8>>,
     file: Option<McapFile>,
     /// The file's not-replayable mark is written.
     marked: bool,
@@ -112,6 +114,7 @@ impl Recorder {
             target,
             metadata,
             channels: Vec::new(),
+            latched: BTreeMap::new(),
             file: None,
             marked: false,
             quota_exceeded: None,
@@ -120,7 +123,8 @@ impl Recorder {
         }
     }
 
-    /// Register a channel (it is written into each file before its first message there).
+    /// Register a channel (it is written into each file before its first message there; a
+    /// latched one's latest message starts each later file, at the file's first log time).
     pub fn channel(&mut self, spec: ChannelSpec) -> ChannelId {
         self.channels.push(spec);
         ChannelId(self.channels.len() - 1)
@@ -158,6 +162,9 @@ impl Recorder {
         file.write(index, &self.channels[index], log_time_ns, data)?;
         self.stats.messages += 1;
         self.stats.message_bytes += data.len() as u64;
+        if self.channels[index].latched {
+            self.latched.insert(index, data.to_vec());
+        }
         if file.chunk_due(log_time_ns, self.cfg.chunk_interval_ns()) {
             self.close_chunk()?;
         }
@@ -267,7 +274,12 @@ impl Recorder {
                 self.cfg.dir.join(crate::naming::file_name(prefix, log_time_ns, *next - 1))
             }
         };
-        let file = McapFile::create(&path, &self.cfg, &self.metadata, log_time_ns)?;
+        let mut file = McapFile::create(&path, &self.cfg, &self.metadata, log_time_ns)?;
+        for (&index, data) in &self.latched {
+            file.write(index, &self.channels[index], log_time_ns, data)?;
+            self.stats.messages += 1;
+            self.stats.message_bytes += data.len() as u64;
+        }
         self.marked = false;
         self.file = Some(file);
         self.enforce_quota()

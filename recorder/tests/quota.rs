@@ -77,6 +77,36 @@ fn rotation_removes_the_oldest_files_to_stay_under_the_quota() {
 }
 
 #[test]
+fn every_rotated_file_starts_with_the_latest_message_of_each_latched_channel() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rec = Recorder::rotating(config(dir.path(), 20_000, u64::MAX), "ugv", FileMetadata::new()).unwrap();
+    let setup = rec.channel(ChannelSpec::core_input("/ugv/core/setup", "S").latched());
+    let core = rec.channel(ChannelSpec::core_input("/ugv/core/x", "X"));
+    rec.write(T0, setup, b"first setup").unwrap();
+    for i in 0..100u64 {
+        let t = T0 + i * 50_000_000;
+        if i == 50 {
+            rec.write(t, setup, b"second setup").unwrap();
+        }
+        rec.write(t, core, &noise(i, 1000)).unwrap();
+    }
+    rec.finish().unwrap();
+    let files = mcap_files(dir.path());
+    assert!(files.len() >= 4, "rotated: {files:?}");
+    let mut seen = Vec::new();
+    for (name, _) in &files {
+        let r = glide_recorder::read::read_file(&dir.path().join(name)).unwrap();
+        let first = r.messages.first().unwrap();
+        assert_eq!(r.channel("/ugv/core/setup"), Some(first.channel), "{name} starts with the setup");
+        let setups: Vec<_> = r.messages_of("/ugv/core/setup").map(|m| m.data.clone()).collect();
+        seen.push(setups.last().unwrap().clone());
+        assert!(r.messages_of("/ugv/core/x").count() > 0, "{name}");
+    }
+    assert_eq!(seen.first().unwrap(), b"first setup");
+    assert_eq!(seen.last().unwrap(), b"second setup", "the latest one is latched");
+}
+
+#[test]
 fn a_quota_that_cannot_be_met_stops_views_and_raises_the_alarm() {
     let dir = tempfile::tempdir().unwrap();
     // An older recording in the directory counts and goes first.

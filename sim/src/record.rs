@@ -16,7 +16,7 @@ use glide_mapping::evidence::Source;
 use glide_messages::area::AreaError;
 use glide_messages::{Area, Point2, VehicleId};
 use glide_roles::lockstep::Flow;
-use glide_roles::ugv::{Delivery, UgvConfig, UgvFlow, UgvFlowState, UgvNode, UgvOutput};
+use glide_roles::ugv::{Delivery, NodeState, UgvConfig, UgvFlow, UgvFlowState, UgvNode, UgvOutput};
 use glide_roles::Edge;
 use serde::{Deserialize, Serialize};
 
@@ -50,6 +50,18 @@ pub struct Keyframe {
     pub t_us: u64,
     /// Every node's state.
     pub flow: UgvFlowState,
+}
+
+/// One core's state after one of its steps on a live vehicle, where each actor shell
+/// records its own node's ([`glide_roles::ugv::NodeState`]): a core-input record. A replay
+/// of a file that starts after the mission did takes that node up there; a later one is
+/// compared with the replayed node's state.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NodeKeyframe {
+    /// When, microseconds of the vehicle's clock (the time of the step it follows).
+    pub t_us: u64,
+    /// The node's state.
+    pub state: NodeState,
 }
 
 /// One delivery a node handled, with what it emitted: a core-input record.

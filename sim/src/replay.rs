@@ -5,11 +5,13 @@
 //! recording's [`FlowSetup`] and given every recorded (time, input) in order — each core its
 //! own sequence — emits what the recorded one did, bit for bit on the machine that recorded.
 //! A replay may also start at a [`Keyframe`]: the same flow with every node's recorded state
-//! taken up ([`CoreReplay::from_keyframe`]), given the inputs recorded after it. The caller
-//! compares; a changed setting (`planner.lambda`) shows where decisions part.
+//! taken up ([`CoreReplay::from_keyframe`]), given the inputs recorded after it, or take up
+//! one node's recorded state alone ([`CoreReplay::take_up`], a live vehicle's per-node
+//! keyframes). The caller compares; a changed setting (`planner.lambda`) shows where
+//! decisions part.
 
 use glide_roles::lockstep::Flow;
-use glide_roles::ugv::{Delivery, RestoreError, UgvFlow, UgvFlowState, UgvNode, UgvOutput};
+use glide_roles::ugv::{Delivery, NodeState, RestoreError, UgvFlow, UgvFlowState, UgvNode, UgvOutput};
 
 use crate::record::{FlowSetup, Keyframe};
 
@@ -64,19 +66,20 @@ impl CoreReplay {
     /// restarts; the other nodes keep their state. The planner keeps its plan counter (the
     /// live planner numbers plans across restarts); a sink has no state to lose.
     pub fn restart(&mut self, node: UgvNode, setup: &FlowSetup) -> Result<(), ReplayError> {
-        let fresh = setup.build().map_err(ReplayError::Area)?.snapshot();
-        let mut state = self.flow.snapshot();
-        match node {
-            UgvNode::Mapping => state.mapping = fresh.mapping,
-            UgvNode::Planner => state.planner = fresh.planner,
-            UgvNode::Ordering => state.ordering = fresh.ordering,
-            UgvNode::ScoutTasking => state.scout_tasking = fresh.scout_tasking,
-            UgvNode::Tracking => state.tracking = fresh.tracking,
-            UgvNode::Recovery => state.recovery = fresh.recovery,
-            UgvNode::EmergencyBrake => state.emergency_brake = fresh.emergency_brake,
-            UgvNode::DriveByWire | UgvNode::GridService | UgvNode::Progress | UgvNode::Link => return Ok(()),
+        let Some(mut fresh) = setup.build().map_err(ReplayError::Area)?.snapshot().node(node) else { return Ok(()) };
+        if let NodeState::Planner { plan_seq, .. } = &mut fresh {
+            *plan_seq = self.flow.snapshot().plan_seq;
         }
-        self.flow.restore(state).map_err(ReplayError::Keyframe)
+        self.take_up(fresh)
+    }
+
+    /// Put `state` in its node in place of what it holds; the other nodes keep theirs. A
+    /// state that does not fit the flow (a mapping of other settings, scout tasking in a
+    /// flow without a scout) is refused and the flow left as it was.
+    pub fn take_up(&mut self, state: NodeState) -> Result<(), ReplayError> {
+        let mut flow = self.flow.snapshot();
+        flow.set_node(state);
+        self.flow.restore(flow).map_err(ReplayError::Keyframe)
     }
 
     /// The state of every node now (the wiring's stays as it started: replay steps the

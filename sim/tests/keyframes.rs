@@ -129,3 +129,26 @@ fn a_state_of_a_flow_of_another_shape_is_refused() {
     wider.cores.mapping.window_width_cells += 10;
     assert!(CoreReplay::from_keyframe(&wider, kf.clone()).is_err());
 }
+
+#[test]
+fn a_flow_whose_cores_each_take_up_their_own_part_of_a_keyframe_replays_what_followed() {
+    let (setup, run) = mission();
+    let (before, kf) = &run.keyframes[1];
+    // As a live vehicle's file that starts mid-mission: a fresh flow, every core taking up
+    // its own recorded state, one node at a time.
+    let mut parts = CoreReplay::new(&setup).unwrap();
+    for node in UgvNode::ALL {
+        if let Some(state) = kf.flow.node(node) {
+            parts.take_up(state).unwrap();
+        }
+    }
+    assert_eq!(cores(&parts.snapshot()), cores(&kf.flow));
+    assert_eq!(first_divergence(&mut parts, &run.steps[*before..]), None);
+    // A part that does not fit the flow is refused, and the flow stays as it was.
+    let mut no_scout = setup.clone();
+    no_scout.scout = None;
+    let mut alone = CoreReplay::new(&no_scout).unwrap();
+    let was = cores(&alone.snapshot());
+    assert!(alone.take_up(kf.flow.node(UgvNode::ScoutTasking).unwrap()).is_err());
+    assert_eq!(cores(&alone.snapshot()), was);
+}

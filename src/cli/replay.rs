@@ -4,7 +4,11 @@
 //! where its decisions would have parted.
 //!
 //! A live vehicle's recording also says when each actor started or restarted
-//! (`/ugv/core/starts`): that core starts afresh there, as the actor's did.
+//! (`/ugv/core/starts`): that core starts afresh there, as the actor's did. Each actor also
+//! records its node's state now and then (`/ugv/core/node_keyframe`): in a file that starts
+//! mid-mission (a rotated one) a core takes up its state at its first keyframe, its inputs
+//! before it left out (said on stderr); every later one is checked against the replayed
+//! core's state.
 //!
 //! A UAV's recording holds its geolocation core's inputs ([`geolocation`]): the core is
 //! built afresh from each recorded setup (its actor's every start) and stepped on the
@@ -30,10 +34,10 @@ use glide_recorder::read::{read_file, Recording};
 use glide_recorder::{codec, metadata};
 use glide_roles::ugv::UgvFlowState;
 use glide_roles::ugv::{UgvNode, UgvOutput};
-use glide_sim::record::{CoreStart, CoreStep, FlowSetup, Keyframe};
+use glide_sim::record::{CoreStart, CoreStep, FlowSetup, Keyframe, NodeKeyframe};
 use glide_sim::replay::CoreReplay;
 
-use crate::recording::ugv::{node_topic, KEYFRAME_TOPIC, SETUP_TOPIC, STARTS_TOPIC};
+use crate::recording::ugv::{node_topic, KEYFRAME_TOPIC, NODE_KEYFRAME_TOPIC, SETUP_TOPIC, STARTS_TOPIC};
 use extract::MissionSpan;
 use tolerance::Tolerance;
 
@@ -240,7 +244,7 @@ enum Outcome {
         /// The keyframe's time, microseconds.
         t_us: u64,
         /// The first node whose state differs.
-        node: &'static str,
+        node: String,
     },
     /// The first output that differs.
     Diverged(Divergence),
@@ -266,9 +270,15 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
     let topics: Vec<(usize, UgvNode)> =
         UgvNode::ALL.iter().filter_map(|&n| recording.channel(&node_topic(n)).map(|c| (c, n))).collect();
     let keyframe_ch = recording.channel(KEYFRAME_TOPIC);
+    let node_keyframe_ch = recording.channel(NODE_KEYFRAME_TOPIC);
     let starts_ch = recording.channel(STARTS_TOPIC);
     let mut seen = [false; UgvNode::ALL.len()];
-    let (mut started, mut restarts) = ([false; UgvNode::ALL.len()], 0u64);
+    // The nodes whose state the replay knows: in a lock-step recording every one, from the
+    // setup; in a live vehicle's, a core from its start or its first node keyframe in the
+    // file (a rotated file starts mid-mission), a sink always (it keeps no state).
+    let live = recording.metadata(metadata::CLOCK).and_then(|c| c.get("clock")).is_some_and(|c| c == "utc");
+    let mut known = UgvNode::ALL.map(|n| !live || n >= UgvNode::DriveByWire);
+    let (mut restarts, mut skipped) = (0u64, 0u64);
     let mut got = Vec::new();
     let mut inputs = 0u64;
     let (mut from_us, mut keyframes) = (None, 0u64);
@@ -281,7 +291,7 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
                 cores = CoreReplay::from_keyframe(setup, kf).map_err(|e| e.to_string())?;
             } else {
                 if let Some(node) = first_state_difference(&kf.flow, &cores.snapshot(), tolerance)? {
-                    return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node });
+                    return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node: node.to_owned() });
                 }
                 keyframes += 1;
             }
@@ -291,10 +301,30 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
             // A live vehicle's actor started or restarted: its core starts afresh.
             let start: CoreStart = codec::decode(&m.data).map_err(|e| format!("{STARTS_TOPIC}: {e}"))?;
             cores.restart(start.node, setup).map_err(|e| e.to_string())?;
-            restarts += u64::from(std::mem::replace(&mut started[start.node as usize], true));
+            restarts += u64::from(std::mem::replace(&mut known[start.node as usize], true));
+            continue;
+        }
+        if Some(m.channel) == node_keyframe_ch {
+            let kf: NodeKeyframe = codec::decode(&m.data).map_err(|e| format!("{NODE_KEYFRAME_TOPIC}: {e}"))?;
+            let node = kf.state.node();
+            if std::mem::replace(&mut known[node as usize], true) {
+                if !same(&cores.snapshot().node(node), &Some(kf.state), tolerance)? {
+                    return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node: format!("{node:?}") });
+                }
+                keyframes += 1;
+            } else {
+                // The node's first keyframe in a file that starts mid-mission: it takes up
+                // the recorded state there.
+                cores.take_up(kf.state).map_err(|e| format!("{node:?}'s keyframe at {} µs: {e}", kf.t_us))?;
+                from_us.get_or_insert(kf.t_us);
+            }
             continue;
         }
         let Some(&(_, node)) = topics.iter().find(|(c, _)| *c == m.channel) else { continue };
+        if !known[node as usize] {
+            skipped += 1;
+            continue;
+        }
         let step: CoreStep =
             codec::decode(&m.data).map_err(|e| format!("{} message {inputs}: {e}", node_topic(node)))?;
         let input = short(&format!("{:?}", step.input));
@@ -312,6 +342,9 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
         }
         seen[node as usize] = true;
         inputs += 1;
+    }
+    if skipped > 0 {
+        eprintln!("note: {skipped} inputs of cores before their first keyframe or start in the file are not replayed");
     }
     Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count(), from_us, keyframes, restarts })
 }

@@ -5,13 +5,16 @@
 //! its core ([`LiveRecording::tap`]: the time the shell read, the input, the outputs), the
 //! wiring shows it what reaches the sinks and what the sources inject, and each shell says
 //! when its core starts afresh — the channels `glide sim --mcap` writes, so `glide replay`
-//! replays a live vehicle's first file through the cores too; the UGV's PACMOD frames are
-//! a view ([`LiveRecording::pacmod_frames`]). Every role records its pose, transform and
+//! replays a live vehicle's files through the cores too. Each shell also shows it its
+//! node's state every `[recorder] keyframe_every_s` (a node keyframe), and the flow's setup
+//! starts every file, so a rotated file replays on its own from each node's first keyframe
+//! in it (an isolated planner's state is in its child process: its steps replay from its
+//! next start). The UGV's PACMOD frames are a view ([`LiveRecording::pacmod_frames`]). Every role records its pose, transform and
 //! GNSS fix, and the supervisor's events as log lines ([`child`]); a UAV also its camera,
 //! downsampled, with its detections drawn over it ([`super::camera`],
 //! [`LiveRecording::detections`]), what it sends PX4 ([`LiveRecording::px4_commands`]) and
 //! the messages it receives from the fleet ([`child`]), and its geolocation core's setup at
-//! each start, every step and its keyframes ([`LiveRecording::geolocation_taps`]), which
+//! each start, every step and its keyframes ([`LiveRecording::geolocation_tap`]), which
 //! `glide replay` replays too.
 //! Log times are UTC: the vehicle's monotonic clock placed on its system clock at the start.
 
@@ -25,7 +28,6 @@ use glide_autopilot::mavlink_common::MavMessage;
 use glide_detection::{FrameDetections, Label};
 use glide_drive_by_wire::bus::FrameObserver;
 use glide_drive_by_wire::codec::PacmodFrame;
-use glide_geolocation::actor::StateTap;
 use glide_geolocation::record::{FrameInput, GeoSetup, GeoState};
 use glide_geolocation::GeoReport;
 use glide_heartbeat::StateBoard;
@@ -36,7 +38,7 @@ use glide_recorder::foxglove as fg;
 use glide_recorder::foxglove::WellKnown;
 use glide_recorder::metadata::CLOCK;
 use glide_recorder::{Alarm, ChannelId, FileMetadata, RecordError, Recorder, RecorderQueue, RecorderThread};
-use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
+use glide_roles::ugv::{Delivery, NodeState, UgvNode, UgvOutput};
 use glide_runtime::clock::monotonic_us;
 use glide_runtime::config::Role;
 use glide_runtime::link::SharedLink;
@@ -193,27 +195,34 @@ impl LiveRecording {
         }
     }
 
-    /// The tap of the UGV's `node`, whose shell takes inputs `I` (carried as `input(I)`) and
-    /// emits `O` (recorded as `output(&O)`, or left out as the lock-step flow leaves it out).
-    pub(crate) fn tap<I: Send + 'static, O: 'static>(
+    /// The tap of the UGV's `node`, whose shell takes inputs `I` (carried as `input(I)`),
+    /// emits `O` (recorded as `output(&O)`, or left out as the lock-step flow leaves it out)
+    /// and shows its core's state `S` as `state(S)` every `keyframe_every_s`.
+    pub(crate) fn tap<I: Send + 'static, O: 'static, S: 'static>(
         self: &Arc<Self>,
         node: UgvNode,
         input: fn(I) -> Delivery,
         output: fn(&O) -> Option<UgvOutput>,
-    ) -> CoreTap<I, O> {
-        let tap: Arc<dyn StepTap<I, O>> = Arc::new(NodeTap { rec: self.clone(), node, input, output });
+        state: fn(S) -> NodeState,
+    ) -> CoreTap<I, O, S> {
+        let keyframes = self.keyframes();
+        let tap: Arc<dyn StepTap<I, O, S>> =
+            Arc::new(NodeTap { rec: self.clone(), node, input, output, state, keyframes });
         matches!(self.kind, Kind::Ugv(_)).then_some(tap)
     }
 
-    /// The taps of a UAV's geolocation core, whose every incarnation is built from `setup`:
+    /// The tap of a UAV's geolocation core, whose every incarnation is built from `setup`:
     /// its steps, and its state every `keyframe_every_s`. `None` on the UGV or a UAV that
     /// does not detect.
-    pub(crate) fn geolocation_taps(self: &Arc<Self>, setup: GeoSetup) -> Option<GeoTaps> {
+    pub(crate) fn geolocation_tap(self: &Arc<Self>, setup: GeoSetup) -> CoreTap<FrameInput, GeoReport, GeoState> {
         let Kind::Uav(r) = &self.kind else { return None };
         lock(r).geolocation.as_ref()?;
-        let every_us = (self.keyframe_every_s * 1e6) as u64;
-        let tap = Arc::new(GeoTap { rec: self.clone(), setup, every_us, next_us: AtomicU64::new(u64::MAX) });
-        Some((tap.clone(), tap))
+        Some(Arc::new(GeoTap { rec: self.clone(), setup, keyframes: self.keyframes() }))
+    }
+
+    /// A fresh keyframe schedule at `[recorder] keyframe_every_s`.
+    fn keyframes(&self) -> Keyframes {
+        Keyframes { every_us: (self.keyframe_every_s * 1e6) as u64, next_us: AtomicU64::new(u64::MAX) }
     }
 
     /// `delivery` reached a sink of the UGV's wiring at `t_us`.
@@ -344,16 +353,44 @@ fn from_capture(capture_ns: u64) -> u64 {
     monotonic_us().saturating_sub(age_us)
 }
 
+/// When a core's next keyframe is due: `every_us` after its start, then after each one.
+struct Keyframes {
+    /// The interval, microseconds (0: none).
+    every_us: u64,
+    /// When the next is due, microseconds.
+    next_us: AtomicU64,
+}
+
+impl Keyframes {
+    /// The core started at `now_us`.
+    fn start(&self, now_us: u64) {
+        let next = if self.every_us == 0 { u64::MAX } else { now_us.saturating_add(self.every_us) };
+        self.next_us.store(next, Ordering::Relaxed);
+    }
+
+    fn due(&self, now_us: u64) -> bool {
+        now_us >= self.next_us.load(Ordering::Relaxed)
+    }
+
+    /// A keyframe was taken at `now_us`.
+    fn taken(&self, now_us: u64) {
+        self.next_us.store(now_us.saturating_add(self.every_us), Ordering::Relaxed);
+    }
+}
+
 /// One UGV node's tap (see [`LiveRecording::tap`]).
-struct NodeTap<I, O> {
+struct NodeTap<I, O, S> {
     rec: Arc<LiveRecording>,
     node: UgvNode,
     input: fn(I) -> Delivery,
     output: fn(&O) -> Option<UgvOutput>,
+    state: fn(S) -> NodeState,
+    keyframes: Keyframes,
 }
 
-impl<I: Send, O> StepTap<I, O> for NodeTap<I, O> {
+impl<I: Send, O, S> StepTap<I, O, S> for NodeTap<I, O, S> {
     fn started(&self, now_us: u64) {
+        self.keyframes.start(now_us);
         if let Some(mut r) = self.rec.ugv() {
             r.start(now_us, self.node);
         }
@@ -366,19 +403,25 @@ impl<I: Send, O> StepTap<I, O> for NodeTap<I, O> {
             r.step(now_us, self.node, &input, &outputs);
         }
     }
+
+    fn keyframe_due(&self, now_us: u64) -> bool {
+        self.keyframes.due(now_us)
+    }
+
+    fn keyframe(&self, now_us: u64, state: S) {
+        self.keyframes.taken(now_us);
+        let state = (self.state)(state);
+        if let Some(mut r) = self.rec.ugv() {
+            r.node_keyframe(now_us, &state);
+        }
+    }
 }
 
-/// A UAV's geolocation core's step and state taps.
-pub(crate) type GeoTaps = (Arc<dyn StepTap<FrameInput, GeoReport>>, Arc<dyn StateTap>);
-
-/// A UAV's geolocation taps (see [`LiveRecording::geolocation_taps`]).
+/// A UAV's geolocation tap (see [`LiveRecording::geolocation_tap`]).
 struct GeoTap {
     rec: Arc<LiveRecording>,
     setup: GeoSetup,
-    /// The keyframe interval, microseconds (0: none).
-    every_us: u64,
-    /// When the next keyframe is due, microseconds.
-    next_us: AtomicU64,
+    keyframes: Keyframes,
 }
 
 impl GeoTap {
@@ -392,25 +435,22 @@ impl GeoTap {
     }
 }
 
-impl StepTap<FrameInput, GeoReport> for GeoTap {
+impl StepTap<FrameInput, GeoReport, GeoState> for GeoTap {
     fn started(&self, now_us: u64) {
-        let next = if self.every_us == 0 { u64::MAX } else { now_us.saturating_add(self.every_us) };
-        self.next_us.store(next, Ordering::Relaxed);
+        self.keyframes.start(now_us);
         self.with(|c, w| c.started(w, now_us, &self.setup));
     }
 
     fn step(&self, now_us: u64, input: FrameInput, outputs: &[GeoReport]) {
         self.with(|c, w| c.step(w, now_us, &input, outputs));
     }
-}
 
-impl StateTap for GeoTap {
-    fn due(&self, now_us: u64) -> bool {
-        now_us >= self.next_us.load(Ordering::Relaxed)
+    fn keyframe_due(&self, now_us: u64) -> bool {
+        self.keyframes.due(now_us)
     }
 
     fn keyframe(&self, now_us: u64, state: GeoState) {
-        self.next_us.store(now_us.saturating_add(self.every_us), Ordering::Relaxed);
+        self.keyframes.taken(now_us);
         self.with(|c, w| c.keyframe(w, now_us, &self.setup, &state));
     }
 }

@@ -1,6 +1,6 @@
 //! The UGV's recording: the core-input channels `glide replay` feeds back through the
 //! cores (the flow's setup, every step of every node, the sources' outputs, the nodes'
-//! starts, keyframes) and the UGV's own views (the plan, the planning window, the victims,
+//! starts, keyframes of the whole flow or, live, of each node) and the UGV's own views (the plan, the planning window, the victims,
 //! on a live vehicle its PACMOD frames), next to the [`VehicleViews`].
 
 use glide_drive_by_wire::bus::Direction;
@@ -9,7 +9,7 @@ use glide_messages::local::{ControlCommand, PlanStatus};
 use glide_messages::{Point2, WireMessage};
 use glide_recorder::foxglove::{self as fg, WellKnown};
 use glide_recorder::{ChannelId, ChannelSpec, Recorder};
-use glide_roles::ugv::{Delivery, UgvNode, UgvOutput};
+use glide_roles::ugv::{Delivery, NodeState, UgvNode, UgvOutput};
 use glide_sim::record::{CoreStart, FlowSetup, Keyframe};
 
 use super::views::{self, Datum, Every, VehicleViews};
@@ -21,6 +21,9 @@ pub(crate) const SETUP_TOPIC: &str = "/ugv/core/setup";
 pub(crate) const SOURCES_TOPIC: &str = "/ugv/core/sources";
 /// The core-input channel of the flow's keyframes ([`Keyframe`]).
 pub(crate) const KEYFRAME_TOPIC: &str = "/ugv/core/keyframe";
+/// The core-input channel of a live vehicle's node keyframes
+/// ([`glide_sim::record::NodeKeyframe`]).
+pub(crate) const NODE_KEYFRAME_TOPIC: &str = "/ugv/core/node_keyframe";
 /// The core-input channel of the nodes' starts ([`CoreStart`]).
 pub(crate) const STARTS_TOPIC: &str = "/ugv/core/starts";
 /// The Rust types the core-input channels carry, as their schemas name them.
@@ -28,6 +31,7 @@ pub(crate) const SETUP_TYPE: &str = "glide_sim::record::FlowSetup";
 pub(crate) const STEP_TYPE: &str = "glide_sim::record::CoreStep";
 pub(crate) const SOURCE_TYPE: &str = "glide_sim::record::SourceOutput";
 pub(crate) const KEYFRAME_TYPE: &str = "glide_sim::record::Keyframe";
+pub(crate) const NODE_KEYFRAME_TYPE: &str = "glide_sim::record::NodeKeyframe";
 pub(crate) const START_TYPE: &str = "glide_sim::record::CoreStart";
 
 /// A live UGV's view of every PACMOD frame its drive-by-wire sends and receives.
@@ -60,6 +64,13 @@ struct StepRef<'a> {
     outputs: &'a [UgvOutput],
 }
 
+/// A [`glide_sim::record::NodeKeyframe`] encoded from a reference.
+#[derive(serde::Serialize)]
+struct NodeKeyframeRef<'a> {
+    t_us: u64,
+    state: &'a NodeState,
+}
+
 /// A [`glide_sim::record::SourceOutput`] encoded from a reference.
 #[derive(serde::Serialize)]
 struct SourceRef<'a> {
@@ -75,6 +86,7 @@ struct Channels {
     nodes: Vec<ChannelId>,
     sources: ChannelId,
     keyframe: ChannelId,
+    node_keyframe: ChannelId,
     starts: ChannelId,
     plan: ChannelId,
     grid: ChannelId,
@@ -99,10 +111,12 @@ pub(crate) struct UgvRecording<O> {
 /// Register the UGV's channels on `rec`; [`UgvRecording::new`] writes onto them.
 pub(crate) fn register(rec: &mut Recorder, datum: Datum) -> (UgvChannels, VehicleViews) {
     let ch = Channels {
-        setup: rec.channel(ChannelSpec::core_input(SETUP_TOPIC, SETUP_TYPE)),
+        // Latched: each rotated file of a live vehicle holds the setup its cores need.
+        setup: rec.channel(ChannelSpec::core_input(SETUP_TOPIC, SETUP_TYPE).latched()),
         nodes: UgvNode::ALL.iter().map(|&n| rec.channel(ChannelSpec::core_input(node_topic(n), STEP_TYPE))).collect(),
         sources: rec.channel(ChannelSpec::core_input(SOURCES_TOPIC, SOURCE_TYPE)),
         keyframe: rec.channel(ChannelSpec::core_input(KEYFRAME_TOPIC, KEYFRAME_TYPE)),
+        node_keyframe: rec.channel(ChannelSpec::core_input(NODE_KEYFRAME_TOPIC, NODE_KEYFRAME_TYPE)),
         starts: rec.channel(ChannelSpec::core_input(STARTS_TOPIC, START_TYPE)),
         plan: rec.channel(WellKnown::SceneUpdate.channel("/ugv/plan")),
         grid: rec.channel(WellKnown::Grid.channel("/ugv/grid")),
@@ -181,6 +195,11 @@ impl<O: Output> UgvRecording<O> {
     /// The state of every node at `keyframe.t_us`.
     pub(crate) fn keyframe(&mut self, keyframe: &Keyframe) {
         self.w.core(keyframe.t_us, self.ch.keyframe, keyframe);
+    }
+
+    /// One node's `state` after its step at `t_us` (a live vehicle's).
+    pub(crate) fn node_keyframe(&mut self, t_us: u64, state: &NodeState) {
+        self.w.core(t_us, self.ch.node_keyframe, &NodeKeyframeRef { t_us, state });
     }
 
     /// A log line from `name` at `t_us`.
@@ -343,7 +362,7 @@ pub(crate) fn wire_kind(msg: &WireMessage) -> String {
 mod tests {
     use glide_messages::Pose2;
     use glide_recorder::codec;
-    use glide_sim::record::{CoreStep, SourceOutput};
+    use glide_sim::record::{CoreStep, NodeKeyframe, SourceOutput};
 
     use super::*;
 
@@ -360,6 +379,11 @@ mod tests {
         let source: SourceOutput =
             codec::decode(&codec::encode(&SourceRef { t_us: 9, output: &out }).unwrap()).unwrap();
         assert_eq!(codec::encode(&source.output).unwrap(), codec::encode(&out).unwrap());
+        let planner = glide_planner::core::PlannerCore::new(Default::default(), &Default::default());
+        let state = NodeState::Planner { state: planner.snapshot(), plan_seq: 4 };
+        let kf: NodeKeyframe =
+            codec::decode(&codec::encode(&NodeKeyframeRef { t_us: 11, state: &state }).unwrap()).unwrap();
+        assert!(matches!((kf.t_us, kf.state), (11, NodeState::Planner { plan_seq: 4, .. })));
     }
 
     #[test]

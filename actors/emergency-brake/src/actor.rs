@@ -69,8 +69,8 @@ pub struct EmergencyBrakeArgs {
     pub alarms: AlarmBoard,
     /// Status counters.
     pub counters: BrakeShellCounters,
-    /// Sees every step of the node (the flight recorder).
-    pub tap: CoreTap<EmergencyBrakeMsg, EmergencyBrakeOut>,
+    /// Sees every step of the node, and its state when it asks (the flight recorder).
+    pub tap: CoreTap<EmergencyBrakeMsg, EmergencyBrakeOut, crate::node::EmergencyBrakeState>,
 }
 
 /// The running incarnation's state.
@@ -102,6 +102,7 @@ impl Actor for EmergencyBrakeActor {
         let before = st.node.counters();
         let (now_us, node, args) = (monotonic_us(), &mut st.node, &st.args);
         let (result, outs) = tap::step(&args.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |o| emit(o)));
+        tap::keyframe(&args.tap, now_us, || node.snapshot());
         for out in outs {
             match out {
                 EmergencyBrakeOut::Command(c) => (args.commands)(c),
@@ -126,7 +127,7 @@ pub fn child(
     ugv: UgvParams,
     commands: CommandSink,
     counters: BrakeShellCounters,
-    tap: CoreTap<EmergencyBrakeMsg, EmergencyBrakeOut>,
+    tap: CoreTap<EmergencyBrakeMsg, EmergencyBrakeOut, crate::node::EmergencyBrakeState>,
 ) -> ChildSpec {
     let c = counters.clone();
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |ctx| {

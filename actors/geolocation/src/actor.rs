@@ -98,19 +98,9 @@ pub struct GeolocationArgs {
     pub seq: Arc<AtomicU64>,
     /// Status counters.
     pub counters: GeoShellCounters,
-    /// Shown each start and each step of the core, when the vehicle records.
-    pub tap: CoreTap<FrameInput, GeoReport>,
-    /// Shown the core's state when it asks, when the vehicle records.
-    pub keyframes: Option<Arc<dyn StateTap>>,
-}
-
-/// Sees the core's state now and then (the flight recorder's keyframes), so that a replay
-/// may start there.
-pub trait StateTap: Send + Sync {
-    /// Whether the state is wanted after the step at `now_us`.
-    fn due(&self, now_us: u64) -> bool;
-    /// The core stands as `state` after the step at `now_us`, before the next one.
-    fn keyframe(&self, now_us: u64, state: GeoState);
+    /// Shown each start and each step of the core, and its state when it asks, when the
+    /// vehicle records.
+    pub tap: CoreTap<FrameInput, GeoReport, GeoState>,
 }
 
 /// The `geolocation` child.
@@ -250,9 +240,7 @@ impl GeolocationState {
         // The tap's times are the runtime's clock, as every shell's.
         let (core, step_us) = (&mut self.core, glide_runtime::clock::monotonic_us());
         let (result, reports) = tap::step(&a.tap, step_us, frame, |frame, emit| core.step(&frame, emit));
-        if let Some(k) = a.keyframes.as_ref().filter(|k| k.due(step_us)) {
-            k.keyframe(step_us, self.core.snapshot());
-        }
+        tap::keyframe(&a.tap, step_us, || self.core.snapshot());
         match result {
             Ok(()) => {
                 a.counters.frames.fetch_add(1, Ordering::Relaxed);

@@ -40,15 +40,15 @@ pub struct MappingArgs {
     pub area: Option<glide_messages::Area>,
     /// Where window updates go.
     pub sink: GridSink,
-    /// Sees every step of the node (the flight recorder).
-    pub tap: CoreTap<MappingMsg, GridUpdate>,
+    /// Sees every step of the node, and its state when it asks (the flight recorder).
+    pub tap: CoreTap<MappingMsg, GridUpdate, crate::MapperState>,
 }
 
 /// The actor's state.
 pub struct MappingState {
     node: MappingNode,
     sink: GridSink,
-    tap: CoreTap<MappingMsg, GridUpdate>,
+    tap: CoreTap<MappingMsg, GridUpdate, crate::MapperState>,
     rejected: u64,
 }
 
@@ -76,6 +76,7 @@ impl Actor for MappingActor {
         let now_us = monotonic_us();
         let node = &mut state.node;
         let (result, updates) = tap::step(&state.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |u| emit(u)));
+        tap::keyframe(&state.tap, now_us, || node.snapshot());
         for update in updates {
             (state.sink)(update);
         }
@@ -94,7 +95,7 @@ pub fn child(
     ugv: UgvParams,
     area: Option<glide_messages::Area>,
     sink: GridSink,
-    tap: CoreTap<MappingMsg, GridUpdate>,
+    tap: CoreTap<MappingMsg, GridUpdate, crate::MapperState>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         let args = MappingArgs {

@@ -38,8 +38,8 @@ pub struct OrderingArgs {
     /// Where the shell publishes the number of matrix computations after each update:
     /// the total over every incarnation that was given this counter.
     pub recomputations: Arc<AtomicU64>,
-    /// Sees every step of the node (the flight recorder).
-    pub tap: CoreTap<OrderingMsg, OrderUpdate>,
+    /// Sees every step of the node, and its state when it asks (the flight recorder).
+    pub tap: CoreTap<OrderingMsg, OrderUpdate, crate::node::OrderingState>,
 }
 
 /// The running incarnation's state.
@@ -49,7 +49,7 @@ pub struct OrderingState {
     recomputations: Arc<AtomicU64>,
     /// The counter's value when this incarnation started.
     recomputations_before: u64,
-    tap: CoreTap<OrderingMsg, OrderUpdate>,
+    tap: CoreTap<OrderingMsg, OrderUpdate, crate::node::OrderingState>,
 }
 
 impl Actor for OrderingActor {
@@ -83,6 +83,7 @@ impl Actor for OrderingActor {
         // The node emits at most one order per input; the count is published before it.
         let node = &mut st.node;
         let ((), updates) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |u| emit(u)));
+        tap::keyframe(&st.tap, now_us, || node.snapshot());
         st.recomputations.store(st.recomputations_before + st.node.recomputations(), AtomicOrdering::Relaxed);
         for update in updates {
             (st.sink)(update);
@@ -99,7 +100,7 @@ pub fn child(
     ugv: UgvParams,
     sink: OrderSink,
     recomputations: Arc<AtomicU64>,
-    tap: CoreTap<OrderingMsg, OrderUpdate>,
+    tap: CoreTap<OrderingMsg, OrderUpdate, crate::node::OrderingState>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((

@@ -45,6 +45,9 @@ impl From<PlannerInput> for PlannerMsg {
     }
 }
 
+/// What the planner's tap is shown as its state: the core's, and the plan number last taken.
+pub type PlannerKeyframe = (crate::core::PlannerState, u64);
+
 /// The planner actor (stateless value; the core is its state).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PlannerActor;
@@ -63,8 +66,9 @@ pub struct PlannerArgs {
     pub os_pid: Option<OsPid>,
     /// The latest inputs, kept across incarnations.
     pub latest: Arc<Mutex<LatestInputs>>,
-    /// Sees every step of the core (the flight recorder).
-    pub tap: CoreTap<PlannerInput, Plan>,
+    /// Sees every step of the core, and its state when it asks (the flight recorder; an
+    /// isolated core's state is in its child process, and is never shown).
+    pub tap: CoreTap<PlannerInput, Plan, PlannerKeyframe>,
 }
 
 enum Engine {
@@ -79,7 +83,7 @@ pub struct PlannerState {
     latest: Arc<Mutex<LatestInputs>>,
     /// The status of this incarnation's last plan (a change is logged).
     last_status: Option<PlanStatus>,
-    tap: CoreTap<PlannerInput, Plan>,
+    tap: CoreTap<PlannerInput, Plan, PlannerKeyframe>,
 }
 
 impl PlannerState {
@@ -111,6 +115,12 @@ impl PlannerState {
         };
         if let (Some(tap), Some(input)) = (&self.tap, seen) {
             tap.step(stamp_us, input, plan.as_slice());
+        }
+        if let Engine::Local(core) = &self.engine {
+            let latest = &self.latest;
+            tap::keyframe(&self.tap, stamp_us, || {
+                (core.snapshot(), latest.lock().unwrap_or_else(|p| p.into_inner()).last_seq())
+            });
         }
         if let Some(plan) = plan {
             if self.last_status != Some(plan.status) {
@@ -190,7 +200,7 @@ pub fn child(
     ugv: UgvParams,
     sink: PlanSink,
     isolation: Option<ProcessChildArgs>,
-    tap: CoreTap<PlannerInput, Plan>,
+    tap: CoreTap<PlannerInput, Plan, PlannerKeyframe>,
 ) -> ChildSpec {
     let latest = Arc::new(Mutex::new(LatestInputs::default()));
     let process = isolation.is_some();

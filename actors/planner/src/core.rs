@@ -227,6 +227,11 @@ impl LatestInputs {
         self.next_seq
     }
 
+    /// The plan number last taken (0 before the first).
+    pub fn last_seq(&self) -> u64 {
+        self.next_seq
+    }
+
     /// Give back `seq`, the number last taken, when no core answered for it (the isolated
     /// child died during the call): the numbers stay one per input a core handled, as the
     /// lock-step flow counts them.

@@ -42,8 +42,8 @@ pub struct RecoveryArgs {
     pub boot_epoch: u64,
     /// Where the local recovery goes.
     pub sink: RecoverySink,
-    /// Sees every step of the node (the flight recorder).
-    pub tap: CoreTap<RecoveryMsg, RecoveryOut>,
+    /// Sees every step of the node, and its state when it asks (the flight recorder).
+    pub tap: CoreTap<RecoveryMsg, RecoveryOut, crate::node::RecoveryState>,
 }
 
 /// The running incarnation's state.
@@ -51,7 +51,7 @@ pub struct RecoveryState {
     node: RecoveryNode,
     link: SharedLink,
     sink: RecoverySink,
-    tap: CoreTap<RecoveryMsg, RecoveryOut>,
+    tap: CoreTap<RecoveryMsg, RecoveryOut, crate::node::RecoveryState>,
 }
 
 impl Actor for RecoveryActor {
@@ -77,6 +77,7 @@ impl Actor for RecoveryActor {
     ) -> Result<(), ActorProcessingErr> {
         let (now_us, node) = (monotonic_us(), &mut st.node);
         let ((), outs) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |o| emit(o)));
+        tap::keyframe(&st.tap, now_us, || node.snapshot());
         for out in outs {
             match out {
                 RecoveryOut::Request(request) => {
@@ -99,7 +100,7 @@ pub fn child(
     link: SharedLink,
     boot_epoch: u64,
     sink: RecoverySink,
-    tap: CoreTap<RecoveryMsg, RecoveryOut>,
+    tap: CoreTap<RecoveryMsg, RecoveryOut, crate::node::RecoveryState>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((

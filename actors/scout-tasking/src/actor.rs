@@ -31,8 +31,8 @@ pub struct ScoutTaskingArgs {
     pub scout: VehicleId,
     /// This process's boot epoch (for message identity).
     pub boot_epoch: u64,
-    /// Sees every step of the node (the flight recorder).
-    pub tap: CoreTap<ScoutTaskingMsg, WireMessage>,
+    /// Sees every step of the node, and its state when it asks (the flight recorder).
+    pub tap: CoreTap<ScoutTaskingMsg, WireMessage, crate::node::ScoutTaskingState>,
 }
 
 /// The running incarnation's state.
@@ -40,7 +40,7 @@ pub struct ScoutTaskingState {
     node: ScoutTaskingNode,
     link: SharedLink,
     timer: ractor::concurrency::JoinHandle<()>,
-    tap: CoreTap<ScoutTaskingMsg, WireMessage>,
+    tap: CoreTap<ScoutTaskingMsg, WireMessage, crate::node::ScoutTaskingState>,
 }
 
 impl Actor for ScoutTaskingActor {
@@ -76,6 +76,7 @@ impl Actor for ScoutTaskingActor {
     ) -> Result<(), ActorProcessingErr> {
         let (now_us, node) = (monotonic_us(), &mut st.node);
         let ((), tasks) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |t| emit(t)));
+        tap::keyframe(&st.tap, now_us, || node.snapshot());
         for task in tasks {
             // A full outbox is the link's trouble; the next task supersedes this one.
             if let Err(e) = st.link.send(task) {
@@ -92,7 +93,7 @@ pub fn child(
     link: SharedLink,
     scout: VehicleId,
     boot_epoch: u64,
-    tap: CoreTap<ScoutTaskingMsg, WireMessage>,
+    tap: CoreTap<ScoutTaskingMsg, WireMessage, crate::node::ScoutTaskingState>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         let args = ScoutTaskingArgs { config: config.clone(), link: link.clone(), scout, boot_epoch, tap: tap.clone() };

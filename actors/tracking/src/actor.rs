@@ -41,8 +41,8 @@ pub struct TrackingArgs {
     pub commands: CommandSink,
     /// Where arrivals go.
     pub arrivals: ArrivalSink,
-    /// Sees every step of the node (the flight recorder).
-    pub tap: CoreTap<TrackingMsg, TrackingOut>,
+    /// Sees every step of the node, and its state when it asks (the flight recorder).
+    pub tap: CoreTap<TrackingMsg, TrackingOut, crate::node::TrackingState>,
 }
 
 /// The running incarnation's state.
@@ -51,7 +51,7 @@ pub struct TrackingState {
     commands: CommandSink,
     arrivals: ArrivalSink,
     timer: ractor::concurrency::JoinHandle<()>,
-    tap: CoreTap<TrackingMsg, TrackingOut>,
+    tap: CoreTap<TrackingMsg, TrackingOut, crate::node::TrackingState>,
 }
 
 impl Actor for TrackingActor {
@@ -87,6 +87,7 @@ impl Actor for TrackingActor {
     ) -> Result<(), ActorProcessingErr> {
         let (now_us, node) = (monotonic_us(), &mut st.node);
         let ((), outs) = tap::step(&st.tap, now_us, msg, |m, emit| node.handle(now_us, m, &mut |o| emit(o)));
+        tap::keyframe(&st.tap, now_us, || node.snapshot());
         for out in outs {
             match out {
                 TrackingOut::Command(c) => (st.commands)(c),
@@ -104,7 +105,7 @@ pub fn child(
     ugv: UgvParams,
     commands: CommandSink,
     arrivals: ArrivalSink,
-    tap: CoreTap<TrackingMsg, TrackingOut>,
+    tap: CoreTap<TrackingMsg, TrackingOut, crate::node::TrackingState>,
 ) -> ChildSpec {
     ChildSpec::new(CHILD_NAME, RestartType::Permanent, move |_ctx| {
         Ok((

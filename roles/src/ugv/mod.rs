@@ -31,6 +31,7 @@ mod clearance;
 mod config;
 mod departure;
 mod flow;
+mod node_state;
 mod victims;
 mod wiring;
 
@@ -39,5 +40,6 @@ pub use clearance::{clearance, LOOK_M};
 pub use config::UgvConfig;
 pub use departure::{Departure, DepartureConfig, DepartureState};
 pub use flow::{RestoreError, UgvFlow, UgvFlowState, UgvNode, UgvSinks};
+pub use node_state::NodeState;
 pub use victims::{VictimList, SAME_VICTIM_M};
 pub use wiring::{arbitrate, Delivery, UgvOutput, UgvWiring, WiringState};

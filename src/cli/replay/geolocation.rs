@@ -57,7 +57,11 @@ pub(super) fn replay(
                 }
                 Some(core) => {
                     if !same(&core.snapshot(), &kf.state, tolerance)? {
-                        return Ok(Outcome::StateDiverged { index: inputs, t_us: kf.t_us, node: "geolocation" });
+                        return Ok(Outcome::StateDiverged {
+                            index: inputs,
+                            t_us: kf.t_us,
+                            node: "geolocation".to_owned(),
+                        });
                     }
                     keyframes += 1;
                 }
