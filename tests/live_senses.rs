@@ -121,6 +121,19 @@ fn every_file_replays(recordings: &std::path::Path) {
         }
     }
     assert!(from_keyframes >= 2, "later files replayed from their keyframes: {from_keyframes} of {}", files.len());
+    // A slice of the first file, mid-way, replays on its own from its cores' keyframes.
+    let slice = recordings.with_file_name("slice.mcap");
+    let glide = || Command::new(env!("CARGO_BIN_EXE_glide"));
+    let out = glide().arg("replay").arg(&files[0]).args(["--extract", "2..5", "--out"]).arg(&slice).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && stdout.contains("each core from its first keyframe or start"), "{stdout}");
+    let out = glide().arg("replay").arg(&slice).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    eprintln!("slice 2..5 s: {stdout}");
+    assert!(
+        out.status.success() && stdout.contains("from the keyframe at") && stdout.contains(": identical"),
+        "{stdout}"
+    );
 }
 
 fn alarm<'a>(s: &'a serde_json::Value, key: &str) -> Option<&'a serde_json::Value> {

@@ -53,7 +53,8 @@ pub(crate) struct Args {
     /// Instead of replaying, write the slice of mission time FROM..TO (seconds, e.g.
     /// `42.5..60`): the metadata, the setup, the last keyframe at or before FROM (none when
     /// FROM comes before the first: the slice starts at the setup) and every core input
-    /// after it up to TO. `glide replay SLICE` replays it on its own.
+    /// after it up to TO; of a live vehicle's file, the setup and every core input from FROM
+    /// to TO (seconds since its recorder started). `glide replay SLICE` replays it on its own.
     #[arg(long, value_name = "FROM..TO", value_parser = extract::parse_span, conflicts_with = "set")]
     extract: Option<MissionSpan>,
     /// Where `--extract` writes the slice (default: beside FILE, `<name>-<FROM>s-<TO>s.mcap`).
@@ -101,6 +102,7 @@ pub(crate) fn main(args: Args) -> ExitCode {
             Ok(slice) => {
                 let start = match slice.keyframe_t_us {
                     Some(t) => format!("the keyframe at {:.3} s", t as f64 * 1e-6),
+                    None if slice.per_core => format!("{} s, each core from its first keyframe or start", span.from_s),
                     None => "the setup (no keyframe at or before FROM)".to_owned(),
                 };
                 println!("wrote {}: from {start}, {} core inputs up to {} s", out.display(), slice.records, span.to_s);
@@ -276,7 +278,7 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
     // The nodes whose state the replay knows: in a lock-step recording every one, from the
     // setup; in a live vehicle's, a core from its start or its first node keyframe in the
     // file (a rotated file starts mid-mission), a sink always (it keeps no state).
-    let live = recording.metadata(metadata::CLOCK).and_then(|c| c.get("clock")).is_some_and(|c| c == "utc");
+    let live = is_live(recording);
     let mut known = UgvNode::ALL.map(|n| !live || n >= UgvNode::DriveByWire);
     let (mut restarts, mut skipped) = (0u64, 0u64);
     let mut got = Vec::new();
@@ -347,6 +349,12 @@ fn replay(recording: &Recording, setup: &FlowSetup, tolerance: Option<Tolerance>
         eprintln!("note: {skipped} inputs of cores before their first keyframe or start in the file are not replayed");
     }
     Ok(Outcome::Identical { inputs, cores: seen.iter().filter(|s| **s).count(), from_us, keyframes, restarts })
+}
+
+/// Whether `recording` is a live vehicle's (its log times are the vehicle's UTC clock), not
+/// a lock-step mission's.
+fn is_live(recording: &Recording) -> bool {
+    recording.metadata(metadata::CLOCK).and_then(|c| c.get("clock")).is_some_and(|c| c == "utc")
 }
 
 /// The first core whose state in `replayed` is not `recorded`'s, bit for bit or within

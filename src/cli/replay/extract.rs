@@ -6,7 +6,10 @@
 //! record written after that keyframe whose log time is at most TO. A replay of the slice
 //! starts from the keyframe's state instead of a fresh flow. When FROM lies before the
 //! first keyframe, the slice starts at the setup (the state at 0 s) and holds every core
-//! input up to TO. Views are left out.
+//! input up to TO. A live vehicle's recording has no keyframes of the whole flow: its slice
+//! holds the setup and every core input from FROM to TO (the seconds since the vehicle's
+//! recorder started), and its replay takes each core up at its first node keyframe or start
+//! in the slice. Views are left out.
 
 use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
@@ -63,6 +66,8 @@ pub(crate) fn default_out(input: &Path, span: MissionSpan) -> PathBuf {
 pub(crate) struct Slice {
     /// Where it starts: the keyframe's time, microseconds (`None`: the setup, at 0).
     pub(crate) keyframe_t_us: Option<u64>,
+    /// A live vehicle's slice: each core starts at its first node keyframe or start in it.
+    pub(crate) per_core: bool,
     /// Core-input records after the setup and the keyframe.
     pub(crate) records: u64,
 }
@@ -130,11 +135,13 @@ pub(crate) fn extract(recording: &Recording, source: &Path, span: MissionSpan, o
         }
     };
     write(setup)?;
+    let live = super::is_live(recording);
     let first = match start {
         Some((i, _)) => {
             write(i)?;
             i + 1
         }
+        None if live => recording.messages.iter().position(|m| t_us(m.log_time_ns) >= *range.start()).unwrap_or(0),
         None => 0,
     };
     let mut records = 0;
@@ -147,7 +154,7 @@ pub(crate) fn extract(recording: &Recording, source: &Path, span: MissionSpan, o
         records += 1;
     }
     rec.finish().map_err(|e| e.to_string())?;
-    Ok(Slice { keyframe_t_us: start.map(|(_, t)| t), records })
+    Ok(Slice { keyframe_t_us: start.map(|(_, t)| t), per_core: live && start.is_none(), records })
 }
 
 #[cfg(test)]
