@@ -9,8 +9,9 @@
 //! node's state every `[recorder] keyframe_every_s` (a node keyframe), and the flow's setup
 //! starts every file, so a rotated file replays on its own from each node's first keyframe
 //! in it (an isolated planner's state is in its child process: its steps replay from its
-//! next start). The UGV's PACMOD frames are a view ([`LiveRecording::pacmod_frames`]). Every role records its pose, transform and
-//! GNSS fix, and the supervisor's events as log lines ([`child`]); a UAV also its camera,
+//! next start). The UGV's PACMOD frames are a view ([`LiveRecording::pacmod_frames`]).
+//! Every role records its pose, transform and GNSS fix, and the supervisor's events as log
+//! lines ([`child`]); a UAV also its camera,
 //! downsampled, with its detections drawn over it ([`super::camera`],
 //! [`LiveRecording::detections`]), what it sends PX4 ([`LiveRecording::px4_commands`]) and
 //! the messages it receives from the fleet ([`child`]), and its geolocation core's setup at

@@ -1,7 +1,8 @@
 //! The UGV's recording: the core-input channels `glide replay` feeds back through the
 //! cores (the flow's setup, every step of every node, the sources' outputs, the nodes'
-//! starts, keyframes of the whole flow or, live, of each node) and the UGV's own views (the plan, the planning window, the victims,
-//! on a live vehicle its PACMOD frames), next to the [`VehicleViews`].
+//! starts, keyframes of the whole flow or, live, of each node) and the UGV's own views (the
+//! plan, the planning window, the victims, on a live vehicle its PACMOD frames), next to the
+//! [`VehicleViews`].
 
 use glide_drive_by_wire::bus::Direction;
 use glide_drive_by_wire::codec::{self as pacmod, PacmodFrame};
